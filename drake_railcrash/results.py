@@ -8,8 +8,9 @@ Vertical rise (front end, CG) is reported during the impact (to the last contact
 leaves the wall the model's compression-only suspension (ADAMS IMPACT elements, as in the thesis) lets the body fly off
 its trucks, which the tests did not show; the whole-run maximum is reported beside it. Energy checks (Sections 4.1, 4.4): the energy absorbed, int F dx over the whole force-crush loop (loading and
 unloading, to the last contact with the wall), against 1/2 m v^2, for F = m a against the lead car's CG displacement
-and for the wall contact force against the spring crush. Elastic rebound is energy not absorbed, which is why the
-check fails at low speed (Table 4-2). For the impact stiffness study (Section 4.1): the energy the crush springs absorb
+and for the wall contact force against the spring crush. In a consist the energy absorbed at every coupled joint is
+added (`interface_energies`); the lead-end loop alone is reported beside it. Elastic rebound is energy not absorbed,
+which is why the check fails at low speed (Table 4-2). For the impact stiffness study (Section 4.1): the energy the crush springs absorb
 (int of the summed spring forces d crush over the whole run, a fraction of 1/2 m v^2) and the largest
 interpenetration of the impact spheres.
 """
@@ -150,6 +151,27 @@ def energy_balance(run):
             "ke0": ke[0]}
 
 
+def interface_energies(res, k_e):
+    """Energy absorbed at each interface of the consist over the impact (samples [0, k_e)), J: the lead end, then
+    each coupled joint (Sections 4.4, 6.3.1, generalised to a consist).
+
+    ``ma``: the m a estimates, as from test data. Lead end: int (sum_i m_i a_i) dx_1 (the thesis's force-crush loop,
+    x_1 the lead car's CG displacement). Joint j: the force decelerating the cars behind it, -sum_{i>j} m_i a_i,
+    against its closure x_{j+1} - x_j. The sum telescopes to sum_i int m_i a_i dx_i, the consist's loss of kinetic
+    energy, so the check is short by the rebound and by processing errors only, as for one car.
+    ``force``: the model's own force elements: the wall contact force against the spring crush, each coupler's force
+    against the closure of its two draft gears."""
+    sl = slice(0, k_e)
+    ma_i = [-c.mass * c.a[sl, 0] for c in res.cars]
+    ma = [work_integral(sum(ma_i), res.cars[0].d[sl, 0])]
+    force = [work_integral(res.wall_force[sl], res.crush[sl])]
+    for j in range(len(res.cars) - 1):
+        closure = res.cars[j + 1].d[sl, 0] - res.cars[j].d[sl, 0]
+        ma.append(work_integral(sum(ma_i[j + 1:]), closure))
+        force.append(work_integral(res.couplers["force"][j][sl], 2.0 * res.couplers["travel"][j][sl]))
+    return {"ma": ma, "force": force}
+
+
 def _filtered(a, dt, cfc):
     return cfc_filter(a, dt, cfc)
 
@@ -202,8 +224,10 @@ def summary(res, wall_time_s=None):
     peak_ma60 = float(ma60.max())
     cs = crush_summary(t, res.crush, force=res.spring_forces.sum(0))
     k_e = contact_end_index(res) + 1
-    e_ma = (work_integral(res.ma_force[:k_e], c1.d[:k_e, 0]) - ke) / ke
-    e_wall = (work_integral(res.wall_force[:k_e], res.crush[:k_e]) - ke) / ke
+    absorbed = interface_energies(res, k_e)
+    e_ma = (sum(absorbed["ma"]) - ke) / ke
+    e_wall = (sum(absorbed["force"]) - ke) / ke
+    e_ma_lead = (absorbed["ma"][0] - ke) / ke
     crush_energy = work_integral(res.spring_forces.sum(0), res.crush)
     penetration = res.run.outputs["impact"][m.plant.num_velocities() + 1::5]
     cars = [car_summary(res, c, dt) for c in res.cars]
@@ -222,6 +246,9 @@ def summary(res, wall_time_s=None):
         "peak_wall_force_lbf": float(res.wall_force.max() / u.LBF),
         "energy_error_ma": float(e_ma),
         "energy_error_wall": float(e_wall),
+        "energy_error_ma_lead_end": float(e_ma_lead),
+        "energy_absorbed_ma_ftlbf": [float(e / u.FTLBF) for e in absorbed["ma"]],
+        "energy_absorbed_force_ftlbf": [float(e / u.FTLBF) for e in absorbed["force"]],
         "crush_energy_fraction": float(crush_energy / ke),
         "max_penetration_ft": float(penetration.max() / u.FT) if penetration.size else 0.0,
         "energy_balance_max_drift": float(np.max(np.abs(res.energy["drift"]))),

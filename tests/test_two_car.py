@@ -25,12 +25,29 @@ def test_two_car_test_values(two_car):
     assert len(s["couplers"]) == 1 and s["couplers"][0]["max_force_lbf"] > 1e5
 
 
-@pytest.mark.xfail(strict=True, reason="known gap: the absorbed energy int (m1 a1 + m2 a2) dx1 over the force-crush "
-                   "loop is 2.0% short of 1/2 (m1 + m2) v^2 (the trailing car rebounds through the stiff draft gear); "
-                   "thesis: within 1%")
 def test_two_car_energy(two_car):
+    """The consist's energy check: the energy absorbed at the lead end and at the coupled joint, from m a, is within
+    2% of 1/2 (m1 + m2) v^2, short by the consist's rebound kinetic energy (plus processing error)."""
+    from drake_railcrash.results import contact_end_index
     res, s = two_car
-    assert abs(s["energy_error_ma"]) < 0.02                # int (m1 a1 + m2 a2) dx vs 1/2 (m1 + m2) v^2
+    assert abs(s["energy_error_ma"]) < 0.02
+    assert abs(s["energy_error_wall"]) < 0.02
+    k = contact_end_index(res)
+    rebound = res.energy["kinetic"][k] / res.energy["ke0"]
+    assert rebound > 0.002
+    assert s["energy_error_ma"] == pytest.approx(-rebound, abs=0.005)
+
+
+def test_coupler_energy_two_ways(two_car):
+    """The joint's absorbed energy from m2 a2 against the cars' relative displacement matches the coupler's own
+    force against its gears' closure, and is what the lead-end loop alone misses."""
+    res, s = two_car
+    ma, force = s["energy_absorbed_ma_ftlbf"], s["energy_absorbed_force_ftlbf"]
+    assert len(ma) == len(force) == 2
+    assert ma[1] > 0.005 * s["kinetic_energy_ftlbf"]
+    assert ma[1] == pytest.approx(force[1], rel=0.1)
+    assert s["energy_error_ma_lead_end"] == pytest.approx(s["energy_error_ma"] - ma[1] / s["kinetic_energy_ftlbf"],
+                                                          abs=1e-9)
 
 
 def test_two_car_energy_loading_phase(two_car):
