@@ -20,7 +20,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Adder, LogVectorOutput, MatrixGain
 
 from . import units as u
-from .coupler import Couplers
+from .coupler import Couplers, load_draft_gear_curve
 from .crush import CrushSprings, load_curve
 from .errors import InputError
 from .impact import WallImpact
@@ -173,8 +173,9 @@ def make_consist_diagram(scenario, meshcat=None, extra_systems=None):
     systems["wheel_rail"].set_name("wheel_rail")
     if n_cars > 1:
         c = si.coupler
+        curve = load_draft_gear_curve(sc.curve_path("curve", "coupler"), c.solid_stiffness) if c.curve else None
         cp = NS(L0=c.pin_length, slack=c.slack, k=c.stiffness, travel=c.travel, k_solid=c.solid_stiffness,
-                c=c.damping, k_t=c.tension_stiffness)
+                c=c.damping, k_t=c.tension_stiffness, curve=curve)
         joints = [(plant.GetFrameByName("coupler_pivot_rear", instances[i]),
                    plant.GetFrameByName("coupler_pivot_front", instances[i + 1])) for i in range(n_cars - 1)]
         systems["coupler"] = builder.AddSystem(Couplers(plant, joints, cp))

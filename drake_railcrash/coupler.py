@@ -8,34 +8,62 @@ compressive coupler force into a lateral or vertical force on both cars, the mec
 
 Draft gear law per gear, travel u (compression +): zero inside the free slack |u| <= slack; beyond it a stiffness
 k (compression) or k_t (draft, pulling) on the travel past the slack, a solid stiffness past the gear travel, and a
-damping c on the travel rate, applied only while engaged (the force is zero inside the slack).
+damping c on the travel rate, applied only while engaged (the force is zero inside the slack). In compression a
+force-deflection curve (`DraftGearCurve`, travel past the slack -> force) may replace k and the gear travel; past its
+last point the solid stiffness continues it.
 """
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
+from . import units as u
+from .curves import read_curve
 from .kinematics import PointSet
 
 
-def draft_gear(u, udot, slack, k, travel, k_solid, c, k_t):
-    """Force (N, compression +) of one draft gear at travel u (m) and rate udot (m/s), floats."""
+class DraftGearCurve:
+    """Compression force (N) of a draft gear against its travel past the slack (m): piecewise linear through the
+    points (x from 0, f from 0, both increasing in x), continued by k_solid past the last point."""
+
+    def __init__(self, x, f, k_solid):
+        self.x, self.f, self.k_solid = [float(v) for v in x], [float(v) for v in f], float(k_solid)
+        self.slopes = [(f1 - f0) / (x1 - x0) for x0, x1, f0, f1 in zip(self.x, self.x[1:], self.f, self.f[1:])]
+
+    def __call__(self, e):
+        if e >= self.x[-1]:
+            return self.f[-1] + self.k_solid * (e - self.x[-1])
+        i = bisect_right(self.x, e) - 1
+        return self.f[i] + self.slopes[i] * (e - self.x[i])
+
+
+def load_draft_gear_curve(path, k_solid):
+    """Reads a draft gear curve CSV (columns travel_in, force_lbf: travel past the slack); SI out."""
+    x, f = read_curve(path, "draft gear curve", "travel_in", "in", x_max=100.0)
+    return DraftGearCurve(x * u.IN, f * u.LBF, k_solid)
+
+
+def draft_gear(u, udot, slack, k, travel, k_solid, c, k_t, curve=None):
+    """Force (N, compression +) of one draft gear at travel u (m) and rate udot (m/s), floats; `curve` (a
+    DraftGearCurve or None) replaces k and travel in compression."""
     e = abs(u) - slack
     if not e > 0.0:
         return 0.0
     if u > 0.0:
-        return max(k * min(e, travel) + k_solid * max(e - travel, 0.0) + c * udot, 0.0)
+        spring = curve(e) if curve is not None else k * min(e, travel) + k_solid * max(e - travel, 0.0)
+        return max(spring + c * udot, 0.0)
     return min(-k_t * e + c * udot, 0.0)
 
 
-_draft_gear_array = np.vectorize(draft_gear, otypes=[float])
+_draft_gear_array = np.vectorize(draft_gear, otypes=[float], excluded={"curve", 8})
 
 
-def draft_gear_force(u, udot, slack, k, travel, k_solid, c, k_t):
+def draft_gear_force(u, udot, slack, k, travel, k_solid, c, k_t, curve=None):
     """`draft_gear` on arrays; arguments broadcast."""
-    return _draft_gear_array(u, udot, slack, k, travel, k_solid, c, k_t)
+    return _draft_gear_array(u, udot, slack, k, travel, k_solid, c, k_t, curve=curve)
 
 
 class Couplers(LeafSystem):
@@ -46,7 +74,7 @@ class Couplers(LeafSystem):
                      lateral offset of the pivots (m, lead car's pivot minus trailing car's, world y),
                      vertical offset (m), lateral force on the lead car (N)].
     joints: list of (lead car's rear pivot frame, trailing car's front pivot frame); p: SI parameters L0, slack, k,
-    travel, k_solid, c, k_t.
+    travel, k_solid, c, k_t and curve (a DraftGearCurve or None).
     """
 
     def __init__(self, plant, joints, p):
@@ -70,7 +98,7 @@ class Couplers(LeafSystem):
             ex, ey, ez = dx / L, dy / L, dz / L
             u = 0.5 * (p.L0 - L)
             udot = -0.5 * ((ubx - uax) * ex + (uby - uay) * ey + (ubz - uaz) * ez)
-            f = draft_gear(u, udot, p.slack, p.k, p.travel, p.k_solid, p.c, p.k_t)
+            f = draft_gear(u, udot, p.slack, p.k, p.travel, p.k_solid, p.c, p.k_t, p.curve)
             F.append((-f * ex, -f * ey, -f * ez))
             rows += (f, u, -dy, -dz, -f * ey)
         F += [(-fx, -fy, -fz) for fx, fy, fz in F]

@@ -13,16 +13,15 @@ The running maximum is used (the text), not ADAMS's DIFF of the closing speed.
 """
 from __future__ import annotations
 
-import csv
 from bisect import bisect_right
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import LeafSystem
 
 from . import units as u
-from .errors import InputError
+from .curves import read_curve
 
 
 @dataclass
@@ -77,42 +76,7 @@ def load_curve(path, name=None, k_elastic=None, scale=1.0):
     """Reads a crush curve CSV with columns crush_ft, force_lbf ('#' comment lines allowed); SI out."""
     path = Path(path)
     name = name or path.stem
-    try:
-        text = path.read_bytes().decode("utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise InputError(path, "crush curve", f"cannot read as text: {e}") from None
-    rows = [r for r in csv.reader(line for line in text.splitlines() if line.strip() and not line.startswith("#"))]
-    if not rows:
-        raise InputError(path, "crush curve", "empty file")
-    head = [h.strip() for h in rows[0]]
-    if head != ["crush_ft", "force_lbf"]:
-        raise InputError(path, "header", f"expected 'crush_ft,force_lbf', got {','.join(head)!r}")
-    xs, fs = [], []
-    for i, r in enumerate(rows[1:], start=2):
-        if len(r) != 2:
-            raise InputError(path, f"row {i}", f"expected 2 values, got {len(r)}")
-        try:
-            x, fv = float(r[0]), float(r[1])
-        except ValueError:
-            raise InputError(path, f"row {i}", f"not numbers: {r}") from None
-        if not (np.isfinite(x) and np.isfinite(fv)):
-            raise InputError(path, f"row {i}", "non-finite value")
-        xs.append(x)
-        fs.append(fv)
-    x, fv = np.array(xs), np.array(fs)
-    if len(x) < 2:
-        raise InputError(path, "crush_ft", "need at least two points")
-    if x[0] != 0.0 or fv[0] != 0.0:
-        raise InputError(path, "crush_ft", "the curve must start at 0 ft, 0 lbf")
-    if np.any(np.diff(x) <= 0):
-        i = int(np.argmax(np.diff(x) <= 0)) + 1
-        raise InputError(path, "crush_ft", f"abscissae must increase strictly (point {i + 1}: {x[i]} after {x[i - 1]})")
-    if np.any(fv < 0):
-        raise InputError(path, "force_lbf", "forces must be >= 0 (a crush spring never pulls)")
-    if x[-1] > 1000:
-        raise InputError(path, "crush_ft", f"crush {x[-1]:g} ft is out of any physical range (> 1000 ft)")
-    if fv.max() > 1e9:
-        raise InputError(path, "force_lbf", f"force {fv.max():g} lbf is out of any physical range (> 1e9 lbf)")
+    x, fv = read_curve(path, "crush curve", "crush_ft", "ft")
     c = CrushCurve(name, x * u.FT, fv * u.LBF * scale, 0.0)
     c.k_elastic = float(k_elastic) if k_elastic and k_elastic > 0 else c.steepest_slope
     if c.k_elastic <= 0:

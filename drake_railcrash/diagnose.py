@@ -204,8 +204,9 @@ def _cache_key(scenario, opts, codes):
     d.pop("description", None)
     proc = {k: v for k, v in asdict(opts).items() if k in ("eval_s", "sim_margin_s", "rate_hz", "grid_rate_hz",
                                                             "band_hz", "band_order", "threshold_g")}
-    blob = json.dumps({"scenario": d, "proc": proc, "codes": sorted(codes or []), "v": 3, "model": _model_digest()},
-                      sort_keys=True)
+    curves = hashlib.sha1(b"".join(p.read_bytes() for p in scenario.curve_files())).hexdigest()
+    blob = json.dumps({"scenario": d, "proc": proc, "codes": sorted(codes or []), "v": 3, "model": _model_digest(),
+                       "curves": curves}, sort_keys=True)
     return hashlib.sha1(blob.encode()).hexdigest()
 
 

@@ -175,6 +175,8 @@ class Coupler:
     solid_stiffness_lbf_per_ft: float = f(5.0e7, lo=0.0, lo_open=True)
     damping_lbf_s_per_ft: float = f(2.0e4, lo=0.0)
     tension_stiffness_lbf_per_ft: float = f(1.0e7, lo=0.0, doc="draft gear in draft (pulling)")
+    curve: str = f("", doc="draft gear compression curve, CSV travel_in (past the slack), force_lbf; replaces "
+                           "stiffness and travel, continued by the solid stiffness; empty: linear")
 
 
 @dataclass
@@ -264,16 +266,24 @@ class Scenario:
             raise InputError(src, "simulation.log_period_s", "must be >= simulation.time_step_s")
         for name in ("draft_sill", "side_sill", "roof_sill"):
             self.curve_path(name)
+        if self.coupler.curve:
+            self.curve_path("curve", "coupler")
         return self
 
-    def curve_path(self, name):
-        val = getattr(self.crush, name)
+    def curve_path(self, name, section="crush"):
+        """The curve file named by `section.name`: absolute, beside the scenario file, or packaged (data/)."""
+        val = getattr(getattr(self, section), name)
         p = Path(val)
         cands = [p] if p.is_absolute() else [Path(self.base_dir) / p, DATA_DIR / p]
         for c in cands:
             if c.is_file():
                 return c
-        raise InputError(self.source, f"crush.{name}", f"crush curve file '{val}' not found")
+        raise InputError(self.source, f"{section}.{name}", f"{section} curve file '{val}' not found")
+
+    def curve_files(self):
+        """Every curve file the scenario uses (resolved paths)."""
+        out = [self.curve_path(n) for n in ("draft_sill", "side_sill", "roof_sill")]
+        return out + ([self.curve_path("curve", "coupler")] if self.coupler.curve else [])
 
     def si(self):
         """All sections as SimpleNamespaces in SI, unit suffixes stripped (speed_mph -> speed in m/s)."""

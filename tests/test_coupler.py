@@ -1,0 +1,93 @@
+"""Draft gear force-deflection curves (issue: stiffness or curve): the curve law against the linear law, a two-car
+run with a curve equal to the default stiffness against the default run, and a soft gear delaying the trailing
+car's first peak (thesis 6.3.2)."""
+import numpy as np
+import pytest
+
+from drake_railcrash import units as u
+from drake_railcrash.coupler import DraftGearCurve, draft_gear, load_draft_gear_curve
+from drake_railcrash.errors import InputError
+from drake_railcrash.run import run
+from drake_railcrash.scenario import load_scenario
+
+K, TRAVEL, K_SOLID = 1.0e7 * u.LBF / u.FT, 3.25 * u.IN, 5.0e7 * u.LBF / u.FT
+
+
+def _write(path, rows, header="travel_in,force_lbf"):
+    path.write_text(header + "\n" + "\n".join(f"{a},{b}" for a, b in rows) + "\n")
+    return path
+
+
+def _linear_csv(path):
+    return _write(path, [(0.0, 0.0), (3.25, 1.0e7 * 3.25 / 12.0)])
+
+
+def test_linear_curve_is_the_stiffness_law(tmp_path):
+    curve = load_draft_gear_curve(_linear_csv(tmp_path / "lin.csv"), K_SOLID)
+    rng = np.random.default_rng(3)
+    for _ in range(300):
+        uu = rng.uniform(-2, 8) * u.IN
+        ud = rng.uniform(-3, 3)
+        slack = rng.choice([0.0, 0.5 * u.IN])
+        a = draft_gear(uu, ud, slack, K, TRAVEL, K_SOLID, 2e4 * u.LBF / u.FT, K)
+        b = draft_gear(uu, ud, slack, 0.0, 0.0, K_SOLID, 2e4 * u.LBF / u.FT, K, curve)
+        assert b == pytest.approx(a, rel=1e-12, abs=1e-6)
+
+
+def test_curve_interpolates_and_continues():
+    c = DraftGearCurve([0.0, 0.01, 0.05], [0.0, 1.0e4, 1.0e6], 1.0e8)
+    assert c(0.005) == pytest.approx(5.0e3)
+    assert c(0.03) == pytest.approx(1.0e4 + 0.5 * (1.0e6 - 1.0e4))
+    assert c(0.06) == pytest.approx(1.0e6 + 1.0e8 * 0.01)
+
+
+def test_two_car_with_the_equivalent_curve_matches_the_default(tmp_path):
+    csv = _linear_csv(tmp_path / "lin.csv")
+    over = {"simulation.duration_s": 0.2}
+    _, a = run(load_scenario("two-car", over))
+    _, b = run(load_scenario("two-car", {**over, "coupler.curve": str(csv)}))
+    for k in ("max_crush_ft", "peak_force_ma_lbf"):
+        assert b[k] == pytest.approx(a[k], rel=1e-9)
+    assert b["couplers"][0]["max_force_lbf"] == pytest.approx(a["couplers"][0]["max_force_lbf"], rel=1e-9)
+
+
+def _first_peak_time(res, car):
+    a = -res.cars[car].a[:, 0]
+    dt = float(np.median(np.diff(res.t)))
+    from drake_railcrash.cfc import cfc_filter
+    a = cfc_filter(a, dt, 60)
+    k = int(np.argmax(a > 0.5 * a.max()))
+    while k + 1 < len(a) and a[k + 1] >= a[k]:
+        k += 1
+    return res.t[k]
+
+
+def test_soft_gear_delays_the_trailing_cars_first_peak(tmp_path):
+    """Several inches of low-force travel (a friction draft gear's soft start) before the gear stiffens: the
+    trailing car's first peak comes later, as in the test (Section 6.3.2)."""
+    soft = _write(tmp_path / "soft.csv", [(0.0, 0.0), (3.0, 5.0e4), (3.25, 1.0e5 + 1.0e7 * 0.25 / 12)])
+    over = {"simulation.duration_s": 0.15}
+    res_a, _ = run(load_scenario("two-car", over))
+    res_b, b = run(load_scenario("two-car", {**over, "coupler.curve": str(soft)}))
+    assert _first_peak_time(res_b, 1) > _first_peak_time(res_a, 1) + 0.005
+    assert b["couplers"][0]["max_travel_in"] > 3.0
+
+
+def test_missing_curve_names_the_field():
+    with pytest.raises(InputError) as e:
+        load_scenario("two-car", {"coupler.curve": "no_such_gear.csv"})
+    assert e.value.field == "coupler.curve" and "not found" in e.value.reason
+
+
+@pytest.mark.parametrize("rows,header,field", [
+    ([(0.0, 0.0), (1.0, 1e5)], "crush_ft,force_lbf", "header"),
+    ([(0.0, 0.0), (1.0, -5.0)], "travel_in,force_lbf", "force_lbf"),
+    ([(0.0, 0.0), (0.0, 1e5)], "travel_in,force_lbf", "travel_in"),
+    ([(0.5, 0.0), (1.0, 1e5)], "travel_in,force_lbf", "travel_in"),
+])
+def test_bad_curve_file_names_file_and_field(tmp_path, rows, header, field):
+    p = _write(tmp_path / "bad.csv", rows, header)
+    sc = load_scenario("two-car", {"coupler.curve": str(p), "simulation.duration_s": 0.01})
+    with pytest.raises(InputError) as e:
+        run(sc)
+    assert e.value.file == str(p) and e.value.field == field
