@@ -91,3 +91,14 @@ def test_bad_curve_file_names_file_and_field(tmp_path, rows, header, field):
     with pytest.raises(InputError) as e:
         run(sc)
     assert e.value.file == str(p) and e.value.field == field
+
+
+def test_cli_bad_curve_exits_2_and_writes_nothing(tmp_path, capsys):
+    from drake_railcrash.cli import main
+    p = _write(tmp_path / "gear.csv", [(0.0, 0.0), (1.0, 1e5)], "travel_in;force_lbf")
+    out = tmp_path / "out"
+    rc = main(["run", "two-car", "--out", str(out), "--no-figures", "--set", f"coupler.curve={p}",
+               "--set", "simulation.duration_s=0.01"])
+    err = capsys.readouterr().err
+    assert rc == 2 and str(p) in err and "header" in err
+    assert not out.exists()
