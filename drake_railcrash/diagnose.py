@@ -228,6 +228,7 @@ def _sim_quantities(s):
 def simulate_processed(scenario, changes, opts: DiagnoseOptions, codes=None, duration_s=None):
     """Runs scenario + changes ({effect: params}) for the interval of evaluation and processes it like a test;
     cached on disk (opts.cache_dir) by the resolved scenario. Returns a Processed (with summary quantities)."""
+    from .builder import release_model
     from .compare import simulation_data
     from .run import run
     sc, extra = fx.apply(scenario, changes)
@@ -244,6 +245,9 @@ def simulate_processed(scenario, changes, opts: DiagnoseOptions, codes=None, dur
     res, s = run(sc, extra_systems=extra or None)
     p = process_data(simulation_data(res), opts, codes)
     p.quantities = _sim_quantities(s)
+    model = res.run.model
+    del res
+    release_model(model)
     if path is not None:
         import io
         path.parent.mkdir(parents=True, exist_ok=True)
