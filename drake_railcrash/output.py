@@ -153,7 +153,7 @@ def format_summary(summary, si=False):
         ("peak wall contact force", "peak_wall_force_lbf", "lbf", u.LBF, "N"),
         ("energy error, m a", "energy_error_ma", "%", 0.01, "%"),
         ("energy error, wall force", "energy_error_wall", "%", 0.01, "%"),
-        ("energy error, m a, lead end loop only", "energy_error_ma_lead_end", "%", 0.01, "%"),
+        ("energy error, m a, lead end only", "energy_error_ma_lead_end", "%", 0.01, "%"),
         ("energy balance drift", "energy_balance_max_drift", "%", 0.01, "%"),
         ("SIV commuter (2 ft)", "siv_commuter_mph", "mph", u.MPH, "m/s"),
         ("SIV inter-city (2.5 ft)", "siv_intercity_mph", "mph", u.MPH, "m/s"),
