@@ -45,6 +45,8 @@ def add_parser(sub):
     b.add_argument("--workers", type=int, default=2)
     b.add_argument("--serial", action="store_true")
     b.add_argument("--eval-s", type=float, default=0.3)
+    b.add_argument("--resume", action="store_true",
+                   help="diagnose only the cases missing from OUT/benchmark.partial.json (same settings)")
     b.set_defaults(func=cmd_benchmark)
 
 
@@ -134,7 +136,7 @@ def cmd_benchmark(args):
     client, close = _client(args, out / ".dask")
     try:
         res = run_benchmark(out, args.seeds, args.effects, opts, client=client, none_cases=args.none_cases,
-                            log=lambda m: print(m, file=sys.stderr, flush=True))
+                            log=lambda m: print(m, file=sys.stderr, flush=True), resume=args.resume)
     finally:
         close()
     print(format_markdown({k: v for k, v in res.items() if k != "rows"}))

@@ -211,11 +211,39 @@ def _relative_errors(answer, fitted):
     return out
 
 
+def _benchmark_config(seeds, effect_names, none_cases, cases, duration_s, candidates, opts):
+    """What a benchmark's results depend on (checked before --resume reuses partial results)."""
+    return {"seeds": seeds, "effects": [e.name for e in fx.select(effect_names)],
+            "cases": [c[0] for c in cases], "duration_s": duration_s,
+            "candidates": list(candidates or effect_names or []) or None,
+            "options": {k: v for k, v in opts.__dict__.items() if k != "cache_dir"}}
+
+
+def _resumed_rows(out, config):
+    """The rows of an interrupted run in out (benchmark.partial.json) made with the same config."""
+    path = out / "benchmark.partial.json"
+    if not path.is_file():
+        return []
+    try:
+        part = json.loads(path.read_text(encoding="utf-8"))
+        old, rows = part["config"], part["rows"]
+    except (OSError, ValueError, KeyError, TypeError) as e:
+        raise InputError(path, "-", f"cannot resume from it: {e}") from None
+    diff = sorted(k for k in set(config) | set(old) if json.dumps(config.get(k), sort_keys=True, default=str)
+                  != json.dumps(old.get(k), sort_keys=True, default=str))
+    if diff:
+        raise InputError(path, "config", f"made with other settings ({', '.join(diff)} differ); run without "
+                                         "--resume or into another --out")
+    return [r for r in rows if r.get("case") in config["cases"]]
+
+
 def run_benchmark(out_dir, seeds=5, effect_names=None, options=None, client=None, none_cases=None,
-                  duration_s=0.45, log=print, candidates=None):
+                  duration_s=0.45, log=print, candidates=None, resume=False):
     """Generates the cases (each effect in effect_names hidden, seeds each, plus none cases), diagnoses each
     blind (only the test file and the scenario name; candidates: the effects considered, default
-    effect_names), scores them and writes benchmark.json and benchmark.md in out_dir. Returns the result."""
+    effect_names), scores them and writes benchmark.json and benchmark.md in out_dir. Returns the result.
+    Each finished case is kept in out_dir/benchmark.partial.json; resume=True diagnoses only the cases missing
+    from it (after checking it was made with the same settings)."""
     from .diagnose import DiagnoseOptions, Executor, diagnose
     from .isomme_io import read_test
     from .scenario import load_scenario
@@ -223,10 +251,15 @@ def run_benchmark(out_dir, seeds=5, effect_names=None, options=None, client=None
     out.mkdir(parents=True, exist_ok=True)
     opts = options or DiagnoseOptions(cache_dir=str(out / "cache"))
     cases = benchmark_cases(seeds, effect_names, none_cases)
+    config = _benchmark_config(seeds, effect_names, none_cases, cases, duration_s, candidates, opts)
+    rows = _resumed_rows(out, config) if resume else []
+    done = {r["case"] for r in rows}
+    if resume:
+        log(f"resuming: {len(done)} of {len(cases)} cases already diagnosed")
     t0 = time.perf_counter()
-    gen = Executor(client).map(_generate_case, [(c, str(out), duration_s) for c in cases])
+    todo = [c for c in cases if c[0] not in done]
+    gen = Executor(client).map(_generate_case, [(c, str(out), duration_s) for c in todo]) if todo else []
     log(f"generated {len(gen)} cases in {time.perf_counter() - t0:.0f} s")
-    rows = []
     for g in gen:
         t1 = time.perf_counter()
         sc = load_scenario(g["scenario"])
@@ -250,10 +283,12 @@ def run_benchmark(out_dir, seeds=5, effect_names=None, options=None, client=None
                "gap_before": d.baseline["gap"], "shrinkage": best.shrinkage if best else 0.0,
                "holdout": d.holdout, "seconds": time.perf_counter() - t1, "simulations": d.timing["simulations"]}
         rows.append(row)
+        _write_partial(out, config, rows)
         log(f"{g['case']:24s} truth {a['effect']:20s} verdict {d.verdict:20s} "
             f"{'ok ' if row['correct'] else 'BAD'} err {row['primary_error'] if row['primary_error'] is not None else '-'}"
             f" holdout {d.holdout['shrinkage']:.2f} ({row['seconds']:.0f} s)")
-        _write_partial(out, rows)
+    order = {c[0]: i for i, c in enumerate(cases)}
+    rows.sort(key=lambda r: order[r["case"]])
     result = score(rows)
     result["seconds"] = time.perf_counter() - t0
     result["seeds"] = seeds
@@ -266,9 +301,9 @@ def run_benchmark(out_dir, seeds=5, effect_names=None, options=None, client=None
     return result
 
 
-def _write_partial(out, rows):
+def _write_partial(out, config, rows):
     from .diagnose import _atomic_text, _finite
-    _atomic_text(out / "benchmark.partial.json", json.dumps(_finite(rows), indent=2))
+    _atomic_text(out / "benchmark.partial.json", json.dumps(_finite({"config": config, "rows": rows}), indent=2))
 
 
 def score(rows):

@@ -107,3 +107,48 @@ def test_synth_cli_writes_an_isomme_test_and_its_answer(tmp_path):
     assert ax.t0 == pytest.approx(-0.1, abs=1e-3)
     ans = json.loads((tmp_path / "t.answer.json").read_text())
     assert ans["parameters"] == {"friction_coefficient": 0.3}
+
+
+def test_gap_benchmark_resumes_after_an_interruption(tmp_path, monkeypatch):
+    """An interrupted benchmark keeps its finished cases; --resume diagnoses only the missing ones and refuses
+    partial results made with other settings."""
+    import drake_railcrash.diagnose as dg
+    from drake_railcrash.errors import InputError
+    opts = DiagnoseOptions(eval_s=0.25, max_nfev=5, refine_top=1, pair=False, report=False,
+                           cache_dir=str(tmp_path / "cache"))
+    kw = dict(seeds=1, effect_names=["lateral_offset"], options=opts, none_cases=1, duration_s=0.3,
+              candidates=["lateral_offset", "wall_friction"])
+
+    class Interrupted(Exception):
+        pass
+
+    def log(msg):
+        if msg.startswith("lateral_offset-0"):
+            raise Interrupted
+    with pytest.raises(Interrupted):
+        run_benchmark(tmp_path, log=log, **kw)
+    partial = json.loads((tmp_path / "benchmark.partial.json").read_text())
+    assert [r["case"] for r in partial["rows"]] == ["lateral_offset-0"]
+    assert not (tmp_path / "benchmark.json").exists()
+
+    calls, real = [], dg.diagnose
+    monkeypatch.setattr(dg, "diagnose", lambda *a, **k: calls.append(1) or real(*a, **k))
+    res = run_benchmark(tmp_path, log=lambda m: None, resume=True, **kw)
+    assert len(calls) == 1
+    assert [r["case"] for r in res["rows"]] == ["lateral_offset-0", "none-0"]
+    assert all(r["verdict"] == r["truth"] for r in res["rows"])
+    assert json.loads((tmp_path / "benchmark.json").read_text())["top1_accuracy"] == 1.0
+
+    with pytest.raises(InputError) as e:
+        run_benchmark(tmp_path, log=lambda m: None, resume=True, **{**kw, "seeds": 2})
+    assert e.value.field == "config" and "seeds" in e.value.reason
+
+
+def test_gap_benchmark_cli_refuses_to_resume_other_settings(tmp_path, capsys):
+    part = tmp_path / "benchmark.partial.json"
+    part.write_text(json.dumps({"config": {"seeds": 9}, "rows": []}))
+    rc = main(["gap-benchmark", "--seeds", "1", "--effects", "lateral_offset", "--none-cases", "0",
+               "--out", str(tmp_path), "--serial", "--resume"])
+    err = capsys.readouterr().err
+    assert rc == 2 and str(part) in err and "config" in err
+    assert not (tmp_path / "tests").exists() and not (tmp_path / "benchmark.json").exists()
