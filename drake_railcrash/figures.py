@@ -71,9 +71,16 @@ def make_figures(res, summary, folder, reference=None):
 
     fig, ax = plt.subplots(figsize=(6, 4))
     ke = summary["kinetic_energy_ftlbf"]
-    vals = [ke * (1 + summary["energy_error_ma"]), ke * (1 + summary["energy_error_wall"]), ke]
-    ax.bar(["int m a dx", "int F_wall d(crush)", "1/2 m v^2"], np.array(vals) / 1e6, color=["C0", "C1", "0.6"])
+    parts = np.array([summary["energy_absorbed_ma_ftlbf"], summary["energy_absorbed_force_ftlbf"]]) / 1e6
+    names = ["lead end"] + [f"joint {j}" for j in range(1, parts.shape[1])]
+    bottom = np.zeros(2)
+    for k, name in enumerate(names):
+        ax.bar(["absorbed, m a", "absorbed, force elements"], parts[:, k], bottom=bottom, color=f"C{k}", label=name)
+        bottom += parts[:, k]
+    ax.bar(["1/2 m v^2"], [ke / 1e6], color="0.6")
     ax.set(ylabel="energy, million ft-lbf", title="Energy check")
+    if len(names) > 1:
+        ax.legend(fontsize=8, loc="lower left")
     written.append(_save(fig, folder / "energy.png"))
 
     if res.couplers:
