@@ -10,16 +10,11 @@ A blind benchmark case runs about 100 to 200 simulations per worker.
 import argparse
 import gc
 import json
-import os
 
 import drake_railcrash.builder as builder
 from drake_railcrash.diagnose import DiagnoseOptions, simulate_processed
 from drake_railcrash.scenario import load_scenario
-
-
-def _rss_mb():
-    with open("/proc/self/statm") as f:
-        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2 ** 20
+from run import _rss_mb  # benchmarks/run.py
 
 
 def growth(sc, n):

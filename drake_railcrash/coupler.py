@@ -15,12 +15,12 @@ last point the solid stiffness continues it.
 from __future__ import annotations
 
 import math
-from bisect import bisect_right
 
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
 from . import units as u
+from .crush import CrushCurve
 from .curves import read_curve
 from .kinematics import PointSet
 
@@ -30,14 +30,11 @@ class DraftGearCurve:
     points (x from 0, f from 0, both increasing in x), continued by k_solid past the last point."""
 
     def __init__(self, x, f, k_solid):
-        self.x, self.f, self.k_solid = [float(v) for v in x], [float(v) for v in f], float(k_solid)
-        self.slopes = [(f1 - f0) / (x1 - x0) for x0, x1, f0, f1 in zip(self.x, self.x[1:], self.f, self.f[1:])]
+        self.curve = CrushCurve("draft gear", np.asarray(x, float), np.asarray(f, float), 0.0)
+        self.x_end, self.k_solid = float(x[-1]), float(k_solid)
 
     def __call__(self, e):
-        if e >= self.x[-1]:
-            return self.f[-1] + self.k_solid * (e - self.x[-1])
-        i = bisect_right(self.x, e) - 1
-        return self.f[i] + self.slopes[i] * (e - self.x[i])
+        return self.curve.load_at(min(e, self.x_end)) + self.k_solid * max(e - self.x_end, 0.0)
 
 
 def load_draft_gear_curve(path, k_solid):

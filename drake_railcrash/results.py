@@ -19,10 +19,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.multibody.tree import BodyIndex
 
 from . import units as u
-from .builder import SPRINGS, apply_parameters
+from .builder import apply_parameters
 from .cfc import cfc_filter
 from .metrics import crush_summary, peak_and_mean, work_integral
 from .siv import COMMUTER_FLAIL_M, INTERCITY_FLAIL_M, siv
@@ -162,12 +161,13 @@ def interface_energies(res, k_e):
     ``force``: the model's own force elements: the wall contact force against the spring crush, each coupler's force
     against the closure of its two draft gears."""
     sl = slice(0, k_e)
-    ma_i = [-c.mass * c.a[sl, 0] for c in res.cars]
-    ma = [work_integral(sum(ma_i), res.cars[0].d[sl, 0])]
+    ma = [work_integral(res.ma_force[sl], res.cars[0].d[sl, 0])]
     force = [work_integral(res.wall_force[sl], res.crush[sl])]
+    behind = res.ma_force[sl]
     for j in range(len(res.cars) - 1):
+        behind = behind + res.cars[j].mass * res.cars[j].a[sl, 0]
         closure = res.cars[j + 1].d[sl, 0] - res.cars[j].d[sl, 0]
-        ma.append(work_integral(sum(ma_i[j + 1:]), closure))
+        ma.append(work_integral(behind, closure))
         force.append(work_integral(res.couplers["force"][j][sl], 2.0 * res.couplers["travel"][j][sl]))
     return {"ma": ma, "force": force}
 
@@ -212,7 +212,6 @@ def summary(res, wall_time_s=None):
     sc = m.scenario
     t = res.t
     dt = float(np.median(np.diff(t)))
-    c1 = res.cars[0]
     M = m.total_mass
     v0 = m.si.consist.speed
     ke = 0.5 * M * v0 ** 2

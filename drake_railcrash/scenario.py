@@ -264,10 +264,7 @@ class Scenario:
             raise InputError(src, "simulation.time_step_s", "must be > 0 with the discrete integrator")
         if 0 < self.simulation.log_period_s < self.simulation.time_step_s * (1 - 1e-9):
             raise InputError(src, "simulation.log_period_s", "must be >= simulation.time_step_s")
-        for name in ("draft_sill", "side_sill", "roof_sill"):
-            self.curve_path(name)
-        if self.coupler.curve:
-            self.curve_path("curve", "coupler")
+        self.curve_files()
         return self
 
     def curve_path(self, name, section="crush"):
