@@ -246,6 +246,7 @@ def summary(res, wall_time_s=None):
         "energy_error_ma": float(e_ma),
         "energy_error_wall": float(e_wall),
         "energy_error_ma_lead_end": float(e_ma_lead),
+        "rebound_energy_fraction": float(res.energy["kinetic"][k_e - 1] / res.energy["ke0"]),
         "energy_absorbed_ma_ftlbf": [float(e / u.FTLBF) for e in absorbed["ma"]],
         "energy_absorbed_force_ftlbf": [float(e / u.FTLBF) for e in absorbed["force"]],
         "crush_energy_fraction": float(crush_energy / ke),

@@ -34,6 +34,7 @@ def test_two_car_energy(two_car):
     assert abs(s["energy_error_wall"]) < 0.02
     k = contact_end_index(res)
     rebound = res.energy["kinetic"][k] / res.energy["ke0"]
+    assert s["rebound_energy_fraction"] == pytest.approx(rebound, rel=1e-12)
     assert rebound > 0.002
     assert s["energy_error_ma"] == pytest.approx(-rebound, abs=0.005)
 
