@@ -21,7 +21,7 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         sc = load_scenario("single-car")
-        path, _ = write_synthetic(tmp, "t", sc, "front_face_contact", {"engage_crush_ft": 3.4}, seed=11)
+        path, _ = write_synthetic(tmp, "t", sc, "front_face_contact", {"pushback_force_lbf": 5e5}, seed=11)
         t0 = time.perf_counter()
         with start_cluster(workers=2, scratch=tmp / ".dask") as cluster:
             test = load_test(path, sc)

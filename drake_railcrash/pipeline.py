@@ -25,30 +25,26 @@ def run(scenario, meshcat=None, progress=False, hooks=()):
             raise InputError(scenario.source, "collision.enabled", "model hooks (attribution effects) apply to the "
                              "wall model, not to a collision")
         return run_collision(scenario, meshcat=meshcat, progress=progress)
-    t0 = time.perf_counter()
-    model = make_consist_diagram(scenario, meshcat=meshcat, hooks=hooks)
-    log = simulate(model, progress=progress)
-    energy = energy_balance(log)
-    warnings = check_energy(energy, log.t, model)
-    res = process(log, energy)
-    res.extra["warnings"] = warnings
-    s = make_summary(res, wall_time_s=log.wall_time_s)
-    s["warnings"] = s["warnings"] + warnings
-    s["total_time_s"] = time.perf_counter() - t0
-    return res, s
+    return _run(lambda: make_consist_diagram(scenario, meshcat=meshcat, hooks=hooks), process, make_summary, progress)
 
 
 def run_collision(scenario, meshcat=None, progress=False):
     """A collision scenario (model.collision): returns (CollisionResults, summary dict)."""
-    t0 = time.perf_counter()
-    c0 = time.process_time()
-    model = make_collision_diagram(scenario, meshcat=meshcat)
+    return _run(lambda: make_collision_diagram(scenario, meshcat=meshcat), process_collision, collision_summary,
+                progress)
+
+
+def _run(build, processor, summariser, progress):
+    """Builds the model (build()), simulates it, checks its energy balance, processes and summarises it; the
+    summary's total_time_s / total_cpu_time_s include the build."""
+    t0, c0 = time.perf_counter(), time.process_time()
+    model = build()
     log = simulate(model, progress=progress)
     energy = energy_balance(log)
     warnings = check_energy(energy, log.t, model)
-    res = process_collision(log, energy)
+    res = processor(log, energy)
     res.extra["warnings"] = warnings
-    s = collision_summary(res, wall_time_s=log.wall_time_s)
+    s = summariser(res, wall_time_s=log.wall_time_s)
     s["warnings"] = s["warnings"] + warnings
     s["total_time_s"] = time.perf_counter() - t0
     s["total_cpu_time_s"] = time.process_time() - c0

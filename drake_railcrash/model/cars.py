@@ -169,22 +169,31 @@ def coupled_end_gap(plant, lead, trail, pin_length):
         (x_of(trail, "front_face") - x_of(trail, "coupler_pivot_front"))
 
 
+def vehicle_trucks(plant, inst, prefix, pin_dz=0.0, reversed=False):
+    """One vehicle's trucks for the suspension (name, frames, pin_dz) and its wheel/rail contacts (name, wheel frame,
+    rail y), named PREFIX_TRUCK[_AXLE_SIDE]; pin_dz (m): the centre pins' height above the models' pin frames;
+    reversed: the vehicle faces backwards, so its left wheels run on the right rail."""
+    trucks, contacts = [], []
+    for t in TRUCKS:
+        name = f"{prefix}_{t}"
+        trucks.append(dict(
+            name=name,
+            body_frames=[plant.GetFrameByName(f"{t}_susp_{s}_body", inst) for s in ("left", "right")],
+            truck_frames=[plant.GetFrameByName(f"{t}_susp_{s}_truck", inst) for s in ("left", "right")],
+            pin_body=plant.GetFrameByName(f"{t}_pin_body", inst),
+            pin_truck=plant.GetFrameByName(f"{t}_pin_truck", inst), pin_dz=pin_dz))
+        for axle in ("lead", "trail"):
+            for side, y in (("left", RAIL_HALF_GAUGE), ("right", -RAIL_HALF_GAUGE)):
+                contacts.append((f"{name}_{axle}_{side}", plant.GetFrameByName(f"{t}_wheel_{axle}_{side}", inst),
+                                 -y if reversed else y))
+    return trucks, contacts
+
+
 def truck_elements(plant, cars, pin_dz=0.0):
-    """The suspension's trucks and the wheel/rail contacts of every car (names, frames, rail y); pin_dz (m): the
-    centre pins' height above the car models' pin frames."""
+    """The suspension's trucks and the wheel/rail contacts of every car (`vehicle_trucks`, named carN_TRUCK)."""
     trucks, contacts = [], []
     for car in cars:
-        inst = car.instance
-        for t in TRUCKS:
-            name = f"car{car.position}_{t}"
-            trucks.append(dict(
-                name=name,
-                body_frames=[plant.GetFrameByName(f"{t}_susp_{s}_body", inst) for s in ("left", "right")],
-                truck_frames=[plant.GetFrameByName(f"{t}_susp_{s}_truck", inst) for s in ("left", "right")],
-                pin_body=plant.GetFrameByName(f"{t}_pin_body", inst),
-                pin_truck=plant.GetFrameByName(f"{t}_pin_truck", inst), pin_dz=pin_dz))
-            for axle in ("lead", "trail"):
-                for side, y in (("left", RAIL_HALF_GAUGE), ("right", -RAIL_HALF_GAUGE)):
-                    contacts.append((f"{name}_{axle}_{side}", plant.GetFrameByName(f"{t}_wheel_{axle}_{side}", inst),
-                                     y))
+        t, c = vehicle_trucks(plant, car.instance, f"car{car.position}", pin_dz)
+        trucks += t
+        contacts += c
     return trucks, contacts

@@ -36,7 +36,7 @@ from drake_railcrash.config.collision import CollisionParams, wall_end
 from drake_railcrash.config.parameters import SDF_PIN_HEIGHT_FT, CouplerParams, SimulationParams, \
     SuspensionParams, WheelRailParams
 from drake_railcrash.errors import InputError
-from drake_railcrash.model.cars import RAIL_HALF_GAUGE, TRUCKS
+from drake_railcrash.model.cars import RAIL_HALF_GAUGE, TRUCKS, vehicle_trucks
 from drake_railcrash.model.equilibrium import static_equilibrium
 from drake_railcrash.model.forces.base import ForceElement
 from drake_railcrash.model.forces.coupler import Couplers
@@ -353,21 +353,10 @@ class CollisionBuilder:
             sprung = vp.total_mass - 2 * vp.truck_mass
             side = sprung / (THESIS_SPRUNG_LBM * u.LBM)
             wheel = (vp.truck_mass + sprung / 2) / ((THESIS_TRUCK_LBM + THESIS_SPRUNG_LBM / 2) * u.LBM)
-            inst = v.instance
-            for t in TRUCKS:
-                name = f"{v.name}_{t}"
-                trucks.append(dict(
-                    name=name, scale=side,
-                    body_frames=[plant.GetFrameByName(f"{t}_susp_{s}_body", inst) for s in ("left", "right")],
-                    truck_frames=[plant.GetFrameByName(f"{t}_susp_{s}_truck", inst) for s in ("left", "right")],
-                    pin_body=plant.GetFrameByName(f"{t}_pin_body", inst),
-                    pin_truck=plant.GetFrameByName(f"{t}_pin_truck", inst), pin_dz=pin_dz))
-                for axle in ("lead", "trail"):
-                    for s, y in (("left", RAIL_HALF_GAUGE), ("right", -RAIL_HALF_GAUGE)):
-                        rail_y = -y if v.params.reversed else y
-                        contacts.append((f"{name}_{axle}_{s}", plant.GetFrameByName(f"{t}_wheel_{axle}_{s}", inst),
-                                         rail_y))
-                        scales.append(wheel)
+            t, c = vehicle_trucks(plant, v.instance, v.name, pin_dz, v.params.reversed)
+            trucks += [dict(d, scale=side) for d in t]
+            contacts += c
+            scales += [wheel] * len(c)
         return trucks, contacts, scales
 
     def _pin_length(self, joints):

@@ -121,6 +121,10 @@ class PointSet:
                                  tuple(self.r[i].tolist()), slide))
         self._arms = None
 
+    def angular_velocity_index(self, i):
+        """Index in the state vector of point i's root body's angular velocity (wx; wy, wz follow)."""
+        return self._roots[self._points[i][0]][5]
+
     def kinematics(self, x):
         """(p_W, v_W, R) of all points for the state x, a list of floats: lists of (x, y, z) tuples and each point's
         root rotation as a row-major 9-tuple. Plain float arithmetic: up to about 25 points it beats numpy, whose

@@ -123,15 +123,8 @@ class EndContacts(ForceLaw):
                     extra.append((o, (dx, dy, dz), (-fx, -fy, -fz)))
                     total += fn
             rows += (total, gap_min)
-        for o, _, f in extra:
-            a = F[o]
-            F[o] = (a[0] + f[0], a[1] + f[1], a[2] + f[2])
         tau = self.pts.forces(F)
-        for o, (dx, dy, dz), (fx, fy, fz) in extra:
-            gw = self.pts._points[o][1]
-            tau[gw] += dy * fz - dz * fy
-            tau[gw + 1] += dz * fx - dx * fz
-            tau[gw + 2] += dx * fy - dy * fx
+        self.pts.add_offset_forces(tau, extra)
         return tau, rows
 
     def compute(self, x):

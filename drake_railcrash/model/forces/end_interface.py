@@ -133,7 +133,7 @@ class EndInterfaces(SteppedForceLaw):
         i = rec["oi"]
         r = Ro[i]
         s = rec["sign"]
-        gw = self.origins._roots[self.origins._points[i][0]][5]
+        gw = self.origins.angular_velocity_index(i)
         crush = 0.0
         if rec["crush"] is not None:
             iq, sg = rec["crush"]
