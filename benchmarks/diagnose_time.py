@@ -26,10 +26,12 @@ def main():
         with start_cluster(workers=2, scratch=tmp / ".dask") as cluster:
             test = load_test(path, sc)
             d = diagnose(test, sc, None, DiagnoseOptions(cache_dir=str(tmp / "cache")), client=cluster.client)
+        t_report = time.perf_counter()
         write_diagnosis(tmp / "d", d, test)
         wall = time.perf_counter() - t0
         print(f"verdict {d.verdict}; {d.timing['simulations']} simulations; grid {d.timing['grid_s']:.0f} s, "
-              f"fits {d.timing['fit_s']:.0f} s, total with report {wall:.0f} s "
+              f"fits {d.timing['fit_s']:.0f} s, diagnosis {d.timing['total_s']:.0f} s, report "
+              f"{time.perf_counter() - t_report:.0f} s, total with report {wall:.0f} s "
               f"({'under' if wall < 300 else 'OVER'} the 5 min target); load average {os.getloadavg()[0]:.1f} on "
               f"{os.cpu_count()} cores")
         return 0 if wall < 300 else 1

@@ -9,6 +9,19 @@ from pathlib import Path
 from drake_railcrash.errors import InputError
 
 
+BUDGET_HELP = ("reduced: fewer simulations per diagnosis for a shared or slow machine (interval of evaluation at "
+               "most 0.25 s, 5 evaluations per refinement, 3 refined singles, 6 Monte Carlo runs, one pair from a "
+               "3-level joint grid of the 2 best); the settings are recorded in the results")
+
+
+def budget_options(opts, budget):
+    """DiagnoseOptions for a --budget: 'full' as they are, 'reduced' with fewer simulations (BUDGET_HELP)."""
+    if budget != "reduced":
+        return opts
+    return replace(opts, eval_s=min(opts.eval_s, 0.25), max_nfev=5, refine_top=3, mc_samples=6, pair_top=2,
+                   pair_grid_levels=3, pair_refine=1)
+
+
 def add_parsers(sub):
     p = sub.add_parser("diagnose", help="which candidate effect explains the gap between a test and the model")
     p.add_argument("test", help="ISO-MME test (folder, .mme, .zip), CSV, or a published-test quantities file "
@@ -29,7 +42,12 @@ def add_parsers(sub):
                    "the channel's location code: FR, CG, RE)")
     p.add_argument("--no-validation", action="store_true",
                    help="skip the validation uncertainty (time-step convergence and input Monte Carlo)")
-    p.add_argument("--mc-samples", type=int, default=12, help="input Monte Carlo runs for u_val (default 12)")
+    p.add_argument("--mc-samples", type=int, default=None,
+                   help="input Monte Carlo runs for u_val (default 12; --budget reduced: 6)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a key of --scenario and --holdout-scenario (the model's conditions), e.g. "
+                   "simulation.time_step_s=4e-4")
+    p.add_argument("--budget", choices=("full", "reduced"), default="full", help=BUDGET_HELP)
     p.add_argument("--speed-sd", type=float, default=0.01, help="stated impact speed uncertainty, 1 sigma, fraction")
     p.add_argument("--mass-sd", type=float, default=0.01, help="stated car mass uncertainty, 1 sigma, fraction")
     p.add_argument("--crush-sd", type=float, default=0.05, help="crush curve force uncertainty, 1 sigma, fraction")
@@ -51,10 +69,7 @@ def add_parsers(sub):
                    help="model: the Drake model's own synthetic tests (synthetic/model_generator); independent: "
                    "the separately written simulator's (synthetic/independent)")
     b.add_argument("--cases", nargs="+", metavar="ID", help="independent generator: only these case ids")
-    b.add_argument("--budget", choices=("full", "reduced"), default="full",
-                   help="reduced: fewer simulations per diagnosis for a shared or slow machine (interval of "
-                   "evaluation 0.25 s, 5 evaluations per refinement, 3 refined singles, 6 Monte Carlo runs, one pair "
-                   "from a 3-level joint grid of the 2 best); the settings are recorded in benchmark.json")
+    b.add_argument("--budget", choices=("full", "reduced"), default="full", help=BUDGET_HELP)
     b.add_argument("--score-partial", action="store_true",
                    help="independent generator: score the cases diagnosed so far in OUT/benchmark.partial.json "
                    "(benchmark.md marked partial) without diagnosing")
@@ -101,10 +116,11 @@ def _source(path):
 
 def cmd_diagnose(args):
     from drake_railcrash.diagnose import DiagnoseOptions, diagnose, write_diagnosis
-    from drake_railcrash.config.scenario import load_scenario
+    from drake_railcrash.config.scenario import load_scenario, parse_overrides
     out = Path(args.out)
-    sc = load_scenario(args.scenario)
-    hsc = load_scenario(args.holdout_scenario) if args.holdout_scenario else sc
+    over = parse_overrides(args.set)
+    sc = load_scenario(args.scenario, over)
+    hsc = load_scenario(args.holdout_scenario, over) if args.holdout_scenario else sc
     for s in (sc, hsc):
         if s.collision.enabled:
             raise InputError(s.source, "collision.enabled", "diagnose attributes a gap to the wall model's effects; "
@@ -118,12 +134,14 @@ def cmd_diagnose(args):
     for key in ("speed_sd", "mass_sd", "crush_sd"):
         if not 0 <= getattr(args, key) < 0.5:
             raise InputError("--" + key.replace("_", "-"), key, "must be a fraction in [0, 0.5)")
-    if args.mc_samples < 2:
+    if args.mc_samples is not None and args.mc_samples < 2:
         raise InputError("--mc-samples", "mc_samples", "needs at least 2 runs for a standard deviation")
-    opts = DiagnoseOptions(eval_s=args.eval_s, cache_dir=str(Path(args.cache or out / "cache")),
-                           report=not args.no_report, stations=args.stations, validation=not args.no_validation,
-                           mc_samples=args.mc_samples, speed_sd=args.speed_sd, mass_sd=args.mass_sd,
-                           crush_sd=args.crush_sd)
+    opts = budget_options(DiagnoseOptions(eval_s=args.eval_s, cache_dir=str(Path(args.cache or out / "cache")),
+                                          report=not args.no_report, stations=args.stations,
+                                          validation=not args.no_validation, speed_sd=args.speed_sd,
+                                          mass_sd=args.mass_sd, crush_sd=args.crush_sd), args.budget)
+    if args.mc_samples is not None:
+        opts = replace(opts, mc_samples=args.mc_samples)
     client, close = _client(args, out / ".dask")
     try:
         d = diagnose(test, sc, args.effects, opts, client=client, holdout=hold, holdout_scenario=hsc,
@@ -186,9 +204,7 @@ def cmd_benchmark(args):
     from drake_railcrash.diagnose import DiagnoseOptions
     out = Path(args.out)
     opts = DiagnoseOptions(eval_s=args.eval_s, cache_dir=str(out / "cache"), report=False)
-    if args.budget == "reduced":
-        opts = replace(opts, eval_s=min(args.eval_s, 0.25), max_nfev=5, refine_top=3, mc_samples=6, pair_top=2,
-                       pair_grid_levels=3, pair_refine=1)
+    opts = budget_options(opts, args.budget)
     log = lambda m: print(m, file=sys.stderr, flush=True)  # noqa: E731
     if args.generator == "model" and args.cases:
         raise InputError("--cases", "--generator", "case ids are the independent generator's (--generator "

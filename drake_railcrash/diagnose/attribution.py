@@ -489,7 +489,8 @@ class Diagnosis:
         return {
             "verdict": self.verdict,
             "test": self.test_source,
-            "scenario": {"name": self.scenario.name, "source": self.scenario.source},
+            "scenario": {"name": self.scenario.name, "source": self.scenario.source,
+                         "simulation": asdict(self.scenario.simulation)},
             "kind": t.kind,
             "effects": [cand(c) for c in self.effects],
             "pair": cand(self.pair) if self.pair else None,

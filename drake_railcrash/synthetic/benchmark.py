@@ -31,11 +31,11 @@ def benchmark_cases(seeds, effect_names=None, none_cases=None):
     return cases
 
 
-def _generate_case(case, out_dir, duration_s):
+def _generate_case(case, out_dir, duration_s, overrides=None):
     """Writes a case's test and held-out test (worker task); returns the answers (kept by the benchmark)."""
     from drake_railcrash.config.scenario import load_scenario
     cid, effect, scen, seed = case
-    sc = load_scenario(scen)
+    sc = load_scenario(scen, overrides)
     params = draw_parameters(effect, _rng(seed, f"params:{effect}")) if effect != "none" else {}
     d = Path(out_dir) / "tests"
     d.mkdir(parents=True, exist_ok=True)
@@ -55,16 +55,17 @@ def _relative_errors(answer, fitted):
     return out
 
 
-def _benchmark_config(seeds, effect_names, none_cases, cases, duration_s, candidates, opts):
+def _benchmark_config(seeds, effect_names, none_cases, cases, duration_s, candidates, opts, overrides=None):
     """What a benchmark's results depend on (checked before --resume reuses partial results)."""
     return {"seeds": seeds, "effects": [e.name for e in fx.select(effect_names)],
             "cases": [c[0] for c in cases], "duration_s": duration_s,
+            "scenario_overrides": dict(overrides or {}),
             "candidates": list(candidates or effect_names or []) or None,
             "options": {k: v for k, v in opts.__dict__.items() if k != "cache_dir"}}
 
 
 def run_benchmark(out_dir, seeds=5, effect_names=None, options=None, client=None, none_cases=None,
-                  duration_s=0.45, log=print, candidates=None, resume=False):
+                  duration_s=0.45, log=print, candidates=None, resume=False, scenario_overrides=None):
     """Generates the cases (each effect in effect_names hidden, seeds each, plus none cases), diagnoses each
     blind (only the test file and the scenario name; candidates: the effects considered, default
     effect_names), scores them and writes benchmark.json and benchmark.md in out_dir. Returns the result.
@@ -73,22 +74,23 @@ def run_benchmark(out_dir, seeds=5, effect_names=None, options=None, client=None
     from drake_railcrash.diagnose import DiagnoseOptions, Executor, diagnose
     from drake_railcrash.io.isomme import read_test
     from drake_railcrash.config.scenario import load_scenario
+    overrides = dict(scenario_overrides or {})
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     opts = options or DiagnoseOptions(cache_dir=str(out / "cache"))
     cases = benchmark_cases(seeds, effect_names, none_cases)
-    config = _benchmark_config(seeds, effect_names, none_cases, cases, duration_s, candidates, opts)
+    config = _benchmark_config(seeds, effect_names, none_cases, cases, duration_s, candidates, opts, overrides)
     rows = resumed_rows(out, config) if resume else []
     done = {r["case"] for r in rows}
     if resume:
         log(f"resuming: {len(done)} of {len(cases)} cases already diagnosed")
     t0 = time.perf_counter()
     todo = [c for c in cases if c[0] not in done]
-    gen = Executor(client).map(_generate_case, [(c, str(out), duration_s) for c in todo]) if todo else []
+    gen = Executor(client).map(_generate_case, [(c, str(out), duration_s, overrides) for c in todo]) if todo else []
     log(f"generated {len(gen)} cases in {time.perf_counter() - t0:.0f} s")
     for g in gen:
         t1 = time.perf_counter()
-        sc = load_scenario(g["scenario"])
+        sc = load_scenario(g["scenario"], overrides)
         hsc = sc.with_overrides({"consist.speed_mph": g["holdout_speed_mph"]})
         d = diagnose(read_test(g["test"]), sc, candidates or effect_names, opts, client=client,
                      holdout=read_test(g["holdout"]), holdout_scenario=hsc)

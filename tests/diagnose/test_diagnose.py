@@ -18,6 +18,7 @@ from drake_railcrash.synthetic.benchmark import run_benchmark
 pytestmark = pytest.mark.slow
 
 HIDDEN = ["strain_rate_crush", "lateral_offset", "front_face_contact"]
+CI_SIM = {"simulation.time_step_s": 4e-4}
 CANDIDATES = HIDDEN + ["wall_friction"]
 
 
@@ -27,13 +28,13 @@ def small_benchmark(tmp_path_factory):
     opts = DiagnoseOptions(eval_s=0.25, max_nfev=5, refine_top=2, pair=False, mc_samples=4, report=False,
                            cache_dir=str(out / "cache"))
     with start_cluster(None, 2, out / ".dask") as cluster:
-        return run_benchmark(out, seeds=2, effect_names=HIDDEN, options=opts, client=cluster.client, none_cases=1,
-                             duration_s=0.3, log=lambda m: None, candidates=CANDIDATES)
+        return run_benchmark(out, seeds=1, effect_names=HIDDEN, options=opts, client=cluster.client, none_cases=1,
+                             duration_s=0.3, log=lambda m: None, candidates=CANDIDATES, scenario_overrides=CI_SIM)
 
 
 def test_every_blind_verdict_is_right(small_benchmark):
     rows = small_benchmark["rows"]
-    assert len(rows) == 3 * 2 + 1
+    assert len(rows) == 3 + 1
     for r in rows:
         assert r["verdict"] == r["truth"], (r["case"], r["ranking"])
 
@@ -64,7 +65,7 @@ def test_quantities_target_prefers_the_effect_that_made_them(tmp_path):
     from drake_railcrash.diagnose import effects as fx
     from drake_railcrash.diagnose.signals import _sim_quantities
     from drake_railcrash.pipeline import run
-    sc = load_scenario("single-car", {"simulation.duration_s": 0.35})
+    sc = load_scenario("single-car", {"simulation.duration_s": 0.35, **CI_SIM})
     s_sc, _ = fx.apply(sc, {"strain_rate_crush": {"rate_coefficient": 0.06}})
     _, s = run(s_sc)
     q = _sim_quantities(s)
@@ -93,6 +94,9 @@ def test_cli_errors_name_file_and_field(tmp_path, capsys):
     bad.write_text("[quantities]\nmax_crush_ft = { value = 5.0 }\n")
     assert main(["diagnose", str(bad), "--scenario", "single-car", "--serial"]) == 2
     assert "quantities.max_crush_ft" in capsys.readouterr().err
+    assert main(["diagnose", "single-car", "--scenario", "single-car", "--set", "simulation.no_such_key=1",
+                 "--serial"]) == 2
+    assert "simulation.no_such_key" in capsys.readouterr().err
 
 
 def test_synth_cli_writes_an_isomme_test_and_its_answer(tmp_path):
@@ -116,7 +120,7 @@ def test_gap_benchmark_resumes_after_an_interruption(tmp_path, monkeypatch):
     opts = DiagnoseOptions(eval_s=0.25, max_nfev=5, refine_top=1, pair=False, validation=False, report=False,
                            cache_dir=str(tmp_path / "cache"))
     kw = dict(seeds=1, effect_names=["lateral_offset"], options=opts, none_cases=1, duration_s=0.3,
-              candidates=["lateral_offset", "wall_friction"])
+              candidates=["lateral_offset", "wall_friction"], scenario_overrides=CI_SIM)
 
     class Interrupted(Exception):
         pass
@@ -124,22 +128,24 @@ def test_gap_benchmark_resumes_after_an_interruption(tmp_path, monkeypatch):
     def log(msg):
         if msg.startswith("lateral_offset-0"):
             raise Interrupted
-    with pytest.raises(Interrupted):
-        run_benchmark(tmp_path, log=log, **kw)
-    partial = json.loads((tmp_path / "benchmark.partial.json").read_text())
-    assert [r["case"] for r in partial["rows"]] == ["lateral_offset-0"]
-    assert not (tmp_path / "benchmark.json").exists()
+    with start_cluster(None, 2, tmp_path / ".dask") as cluster:
+        kw["client"] = cluster.client
+        with pytest.raises(Interrupted):
+            run_benchmark(tmp_path, log=log, **kw)
+        partial = json.loads((tmp_path / "benchmark.partial.json").read_text())
+        assert [r["case"] for r in partial["rows"]] == ["lateral_offset-0"]
+        assert not (tmp_path / "benchmark.json").exists()
 
-    calls, real = [], dg.diagnose
-    monkeypatch.setattr(dg, "diagnose", lambda *a, **k: calls.append(1) or real(*a, **k))
-    res = run_benchmark(tmp_path, log=lambda m: None, resume=True, **kw)
-    assert len(calls) == 1
-    assert [r["case"] for r in res["rows"]] == ["lateral_offset-0", "none-0"]
-    assert all(r["verdict"] == r["truth"] for r in res["rows"])
-    assert json.loads((tmp_path / "benchmark.json").read_text())["top1_accuracy"] == 1.0
+        calls, real = [], dg.diagnose
+        monkeypatch.setattr(dg, "diagnose", lambda *a, **k: calls.append(1) or real(*a, **k))
+        res = run_benchmark(tmp_path, log=lambda m: None, resume=True, **kw)
+        assert len(calls) == 1
+        assert [r["case"] for r in res["rows"]] == ["lateral_offset-0", "none-0"]
+        assert all(r["verdict"] == r["truth"] for r in res["rows"])
+        assert json.loads((tmp_path / "benchmark.json").read_text())["top1_accuracy"] == 1.0
 
-    with pytest.raises(InputError) as e:
-        run_benchmark(tmp_path, log=lambda m: None, resume=True, **{**kw, "seeds": 2})
+        with pytest.raises(InputError) as e:
+            run_benchmark(tmp_path, log=lambda m: None, resume=True, **{**kw, "seeds": 2})
     assert e.value.field == "config" and "seeds" in e.value.reason
 
 

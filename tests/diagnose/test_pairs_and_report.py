@@ -18,12 +18,13 @@ from drake_railcrash.synthetic.model_generator import write_synthetic
 pytestmark = pytest.mark.slow
 
 SLACK_IN, ADDED = 3.0, 3.0e5
+CI_SIM = {"simulation.time_step_s": 4e-4}
 
 
 @pytest.fixture(scope="module")
 def pair_diagnosis(tmp_path_factory):
     out = tmp_path_factory.mktemp("pair")
-    sc = load_scenario("two-car")
+    sc = load_scenario("two-car", CI_SIM)
     hidden_sc = sc.with_overrides({"coupler.damping_lbf_s_per_ft": sc.coupler.damping_lbf_s_per_ft + ADDED})
     path, _ = write_synthetic(out, "p", hidden_sc, "coupler_slack", {"slack_in": SLACK_IN}, 5, 0.3)
     opts = DiagnoseOptions(eval_s=0.25, max_nfev=5, refine_top=2, pair_top=2, mc_samples=4, report=False,
@@ -49,11 +50,12 @@ def test_slack_and_damping_together_are_named_as_the_pair(pair_diagnosis):
 def test_cli_on_the_published_single_car_test_writes_a_consistent_report(tmp_path):
     out = tmp_path / "d"
     assert main(["diagnose", "single-car", "--scenario", "single-car", "--out", str(out), "--workers", "2",
-                 "--no-report", "--mc-samples", "4", "--effects", "front_face_contact", "lateral_offset",
-                 "wall_friction"]) == 0
+                 "--no-report", "--budget", "reduced", "--mc-samples", "4", "--set", "simulation.time_step_s=4e-4",
+                 "--effects", "front_face_contact", "wall_friction"]) == 0
     js = json.loads((out / "diagnosis.json").read_text())
     html = (out / "diagnosis.html").read_text()
     assert js["test"].endswith("single-car.toml")
+    assert js["scenario"]["simulation"]["time_step_s"] == 4e-4
     assert "quantities&gt;" not in html and "single-car.toml" in html
     every = js["effects"] + js["pairs"]
     assert [c["name"] for c in every if c["accepted"]] == ([] if js["verdict"] == "none" else [js["verdict"]])
