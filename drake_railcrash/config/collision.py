@@ -121,6 +121,8 @@ class CollisionParams:
     override_limit: float        # m
     wheel_rise_limit: float      # m
     flange_height: float         # m
+    carrier_capacity: float      # N, coupler carriers of coupled vehicles (0: none)
+    carrier_stiffness: float     # N/m
 
     @property
     def vehicles(self):
@@ -160,7 +162,9 @@ class CollisionParams:
                    lead_offset=(c.lead_lateral_offset_in * u.IN, c.lead_vertical_offset_in * u.IN),
                    connected_offset=(c.connected_lateral_offset_in * u.IN, c.connected_vertical_offset_in * u.IN),
                    law=law, override_limit=c.override_limit_in * u.IN, wheel_rise_limit=c.wheel_rise_limit_in * u.IN,
-                   flange_height=c.flange_height_in * u.IN)
+                   flange_height=c.flange_height_in * u.IN,
+                   carrier_capacity=c.coupler_carrier_capacity_lbf * u.LBF,
+                   carrier_stiffness=c.coupler_carrier_stiffness_lbf_per_ft * u.LBF_PER_FT)
 
 
 def collision_conditions(sc):
@@ -171,10 +175,25 @@ def collision_conditions(sc):
     return {"cars": len(vs), "speeds_mps": [abs(v.speed) for v in vs], "masses_kg": [v.total_mass for v in vs]}
 
 
+def coupler_strut(a, b):
+    """How far (m) the coupler heads of two colliding ends (EndParams), each pushed back as far as it goes, still
+    hold the underframes' fronts apart: the two protrusions less the two push-back strokes (a rigid coupler does not
+    push back; one that shears at the end of its stroke gets out of the way). Above 0 the heads become a solid strut
+    once pushed back: the collision load stays on the two couplers (and their sphere-on-sphere contact, which a
+    vertical offset tilts), and the anticlimbers cannot engage, which a push-back coupler exists to let them do.
+    0 when either end has no coupler head (a wall, buffers)."""
+    if a.coupler_protrusion <= 0.0 or b.coupler_protrusion <= 0.0:
+        return 0.0
+    if any(e.pushback_force > 0.0 and e.coupler_shears for e in (a, b)):
+        return 0.0
+    stroke = sum(e.pushback_stroke for e in (a, b) if e.pushback_force > 0.0)
+    return max(a.coupler_protrusion + b.coupler_protrusion - stroke, 0.0)
+
+
 def curve_total(curves, x, xmax):
     """Total force (N) of an end's curves at crush x (m) after a maximum xmax (CrushCurve.force_at)."""
     return sum(c.force_at(x, xmax) for c in curves)
 
 
 __all__ = ["CollisionParams", "ContactLaw", "CrushCurve", "EndParams", "VehicleParams", "collision_conditions",
-           "curve_total", "wall_end"]
+           "coupler_strut", "curve_total", "wall_end"]

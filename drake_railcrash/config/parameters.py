@@ -286,6 +286,8 @@ class CouplerParams:
     damping: float                # N s/m
     tension_stiffness: float      # N/m
     curve: DraftGearCurve | None
+    carrier_capacity: float = 0.0   # N, coupler carriers (0: none; a collision's [collision] keys set them)
+    carrier_stiffness: float = 0.0  # N/m
 
     @classmethod
     def from_scenario(cls, sc):

@@ -273,6 +273,12 @@ class Collision:
     interlock_stiffness_lbf_per_ft: float = f(1.0e7, lo=0.0, lo_open=True, doc="vertical stiffness of engaged "
                                               "anticlimbers (assumed)")
     interlock_damping_lbf_s_per_ft: float = f(2.0e4, lo=0.0, doc="assumed")
+    coupler_carrier_capacity_lbf: float = f(1.0e5, lo=0.0, doc="vertical force the coupler carriers of coupled "
+                                            "vehicles hold (49 CFR 238.207: a vertical downward thrust of the shank "
+                                            "of 100,000 lb without permanent deformation; the same upward assumed); "
+                                            "0: a pin free to swing vertically (the wall model's, the thesis's)")
+    coupler_carrier_stiffness_lbf_per_ft: float = f(1.2e7, lo=0.0, lo_open=True, doc="the carriers' vertical "
+                                                    "stiffness (assumed: 100,000 lb at 0.1 in)")
     override_limit_in: float = f(4.0, lo=0.0, lo_open=True, doc="49 CFR 238.707(a)(2)(i): largest change of the "
                                  "relative elevation of the underframes")
     wheel_rise_limit_in: float = f(4.0, lo=0.0, lo_open=True, doc="49 CFR 238.707(a)(2)(ii): largest rise of a "
@@ -391,9 +397,12 @@ ConventionalEnd = _end(("ConventionalEnd", "A conventional passenger car end: th
                        crush_curves=TABLE_3_1, draft_sill_tension_lbf=70000.0, pushback_stroke_ft=1.0,
                        coupler_shears=True, anticlimber_capacity_lbf=1.0e5, anticlimber_crush_limit_ft=1.0)
 CemEnd = _end(("CemEnd", "A crash energy management end (push-back coupler, sliding sill and primary absorbers, "
-                         "roof absorbers; config/data/crush_cem_*.csv state the assumptions)."),
+                         "roof absorbers; config/data/crush_cem_*.csv state the assumptions). The push-back "
+                         "stroke (assumed, 2.5 ft) lets the anticlimbers meet a rigid coupler that protrudes as "
+                         "far as this one (1 + 1 ft): a push-back coupler exists to bring the end frames together "
+                         "(config.collision.coupler_strut; docs/collisions.md)."),
               crush_curves=["crush_cem_primary.csv", "crush_cem_roof.csv", "crush_cem_occupied_volume.csv"],
-              pushback_force_lbf=2.0e5, pushback_stroke_ft=1.5, coupler_shears=False,
+              pushback_force_lbf=2.0e5, pushback_stroke_ft=2.5, coupler_shears=False,
               anticlimber_capacity_lbf=1.0e5, occupied_volume_crush_ft=4.0)
 RigidEnd = _end(("RigidEnd", "A locomotive end: rigid at the underframe (49 CFR 238.203(a)(3): 1,000,000 lb on the "
                              "buffer beam without permanent deformation; 238.705(a)(4)'s reference is a rigid "

@@ -331,7 +331,9 @@ class CollisionBuilder:
         if joints:
             pin = self._pin_length(joints)
             pivots = [(0.0, 0.0, 0.0)] * len(joints) + offsets
-            own["coupler"] = (Couplers(plant, joints, replace(prm.coupler, pin_length=pin), pivots), "couplers")
+            gear = replace(prm.coupler, pin_length=pin, carrier_capacity=cp.carrier_capacity,
+                           carrier_stiffness=cp.carrier_stiffness)
+            own["coupler"] = (Couplers(plant, joints, gear, pivots, rest_state=self._posed_state()), "couplers")
         own["interfaces"] = (interfaces, "end_interfaces")
         self.x_rest = self._rest_state([law for law, _ in own.values()])
         for key, (law, name) in own.items():
@@ -364,6 +366,12 @@ class CollisionBuilder:
         self._pose_vehicles(ctx)
         L = [float(np.linalg.norm(self.plant.CalcRelativeTransform(ctx, a, b).translation())) for a, b in joints]
         return L[0]
+
+    def _posed_state(self):
+        """The plant state [q; v] with every vehicle at its place, before the static solve."""
+        ctx = self.plant.CreateDefaultContext()
+        self._pose_vehicles(ctx)
+        return self.plant.GetPositionsAndVelocities(ctx)
 
     def _pose_vehicles(self, ctx):
         plant = self.plant

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from drake_railcrash import units as u
+from drake_railcrash.config.collision import coupler_strut
 from drake_railcrash.io.channels import Channel, channel_code, coupler_code, crush_code, to_iso_sign
 from drake_railcrash.model.kinematics import rotations
 from drake_railcrash.processing.cfc import cfc_filter
@@ -305,6 +306,13 @@ def collision_summary(res, wall_time_s=None):
     first_wheels = [w for w in res.wheelsets if w.vehicle == m.vehicles[0].name]
     connected = next((ov for info, ov, _ in coupled if info.end_a.startswith("A1.")), None)
     checks = check_238_707(colliding, connected, first_wheels, cp.override_limit, cp.wheel_rise_limit)
+    strut = 0.0 if cp.wall else coupler_strut(cp.moving[0].front, cp.standing[0].front)
+    warnings = []
+    if strut > 0.0:
+        warnings.append(f"the colliding coupler heads ({cp.moving[0].front.kind} against {cp.standing[0].front.kind}),"
+                        f" pushed back as far as they go, hold the underframes {strut / u.FT:.3g} ft apart: the "
+                        "couplers carry the collision as a solid strut and the anticlimbers cannot engage "
+                        "(config.collision.coupler_strut; lengthen a pushback_stroke_ft or let a coupler shear)")
     work = {k: float(-w[-1] / ke0) for k, w in res.energy["work_by_system"].items()}
     ke_end = float(res.energy["kinetic"][-1])
     dpe = float(res.energy["potential"][-1] - res.energy["potential"][0])
@@ -343,7 +351,8 @@ def collision_summary(res, wall_time_s=None):
         "wall_time_s": float(wall_time_s if wall_time_s is not None else res.run.wall_time_s),
         "vehicles": vehicles, "ends": ends, "interfaces": interfaces, "couplers": joints,
         "wheelsets": [{"name": w.name, "max_rise_in": w.max_rise / u.IN} for w in res.wheelsets],
-        "warnings": [],
+        "colliding_coupler_strut_ft": strut / u.FT,
+        "warnings": warnings,
     }
     if sc.collision.en15227_checks:
         t0 = float(t[in_contact[0]]) if in_contact.size else float(t[0])
