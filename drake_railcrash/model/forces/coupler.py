@@ -83,7 +83,7 @@ class Couplers(ForceLaw):
                 for a, b, r in zip(P[:n], P[n:], R[:n])]
 
     def values(self, x, context=None):
-        """(tau, [f, u, dy, dz, fy per joint]) as lists for the state x (a list of floats)."""
+        """(tau, [f, u, dy, dz, fy, carrier force per joint]) as lists for the state x (a list of floats)."""
         L0, slack, k, travel, k_solid, c, k_t, curve = self._p
         k_c, cap = self._carrier
         n = self.n
