@@ -362,19 +362,19 @@ class CollisionBuilder:
         return trucks, contacts, scales
 
     def _pin_length(self, joints):
-        ctx = self.plant.CreateDefaultContext()
-        self._pose_vehicles(ctx)
+        ctx = self._posed_context()
         L = [float(np.linalg.norm(self.plant.CalcRelativeTransform(ctx, a, b).translation())) for a, b in joints]
         return L[0]
 
     def _posed_state(self):
         """The plant state [q; v] with every vehicle at its place, before the static solve."""
-        ctx = self.plant.CreateDefaultContext()
-        self._pose_vehicles(ctx)
-        return self.plant.GetPositionsAndVelocities(ctx)
+        return self.plant.GetPositionsAndVelocities(self._posed_context())
 
-    def _pose_vehicles(self, ctx):
+    def _posed_context(self):
+        """A new plant context with the vehicles' inertias and every vehicle at its place."""
         plant = self.plant
+        ctx = plant.CreateDefaultContext()
+        default = plant.CreateDefaultContext()
         for body, M in self.inertias:
             body.SetSpatialInertiaInBodyFrame(ctx, M)
         for v in self.vehicles:
@@ -382,13 +382,12 @@ class CollisionBuilder:
             X_WV = RigidTransform(RollPitchYaw(0.0, 0.0, yaw), [x0, 0.0, 0.0])
             for name in ("car_body", *TRUCKS):
                 body = plant.GetBodyByName(name, v.instance)
-                plant.SetFreeBodyPose(ctx, body, X_WV.multiply(plant.GetFreeBodyPose(plant.CreateDefaultContext(),
-                                                                                     body)))
+                plant.SetFreeBodyPose(ctx, body, X_WV.multiply(plant.GetFreeBodyPose(default, body)))
+        return ctx
 
     def _rest_state(self, forces):
         plant = self.plant
-        ctx = plant.CreateDefaultContext()
-        self._pose_vehicles(ctx)
+        ctx = self._posed_context()
         fixed = [self.vehicles[0].body] + [v.body for v in self.vehicles if v.consist == "standing"][:1]
         static_equilibrium(plant, ctx, forces, fixed)
         q = plant.GetPositions(ctx).copy()
