@@ -41,14 +41,19 @@ whether the parameters remove more than fitting noise could. Validation test (AS
 baseline's u_val = sqrt(u_num^2 + u_input^2 + u_D^2) gives per channel U_c = n_c mean(u_val^2); a candidate passes if
 in some channel the residual energy it removes exceeds U_c, and its explained shrinkage is the share of the gap it
 removes in the channels where it does (a gap no candidate explains elsewhere does not hide a cause; it is reported
-as `unexplained`). Verdict: the best candidate by BIC that passes the noise and validation tests, improves BIC by
-more than `bic_margin` and has an explained shrinkage of at least `min_shrinkage`; else `none`.
+as `unexplained`). Confounding (driving_gap): a candidate that explains no longitudinal (X) channel while some
+longitudinal channel keeps residual energy above U_c is not accepted; the collision force drives the vertical and
+lateral motion, so a model of the response alone (the suspension, the lateral offset) cannot be credited with a gap
+whose driving force is itself unexplained. Verdict: the best candidate by BIC that passes the noise and validation
+tests, is not confounded, improves BIC by more than `bic_margin` and has an explained shrinkage of at least
+`min_shrinkage`; else `none`.
 
 Pairs (from a joint grid, not from the two best singles): every pair of the `pair_top` best singles is evaluated on
 the product of each effect's `pair_grid_levels` best coarse-grid points and its refined optimum, at the baseline's
-nuisance, and the `pair_refine` best pair points are refined jointly with the nuisance; each pair optimum projected
-onto either of its effects (the other at its null) is a single-effect model too and replaces that single's fit when
-its BIC is lower. The best pair becomes the verdict ("a+b") only if it passes every test a single must, and
+nuisance, and the `pair_refine` best pair points (points a longitudinal gap confounds after the others) are refined
+jointly with the nuisance; each pair optimum projected onto either of its effects (the other at its null) is a
+single-effect model too and replaces that single's fit when its BIC is lower. The best pair not confounded (else
+the best) becomes the verdict ("a+b") only if it passes every test a single must, and
 beats the best single (the accepted one, else the best by BIC: slack and damping together may each fail alone) by
 the BIC margin, removes beyond it more than u_val in some channel, at least `pair_extra_shrinkage` of what it leaves
 and at least `pair_min_share` (10%) of the baseline gap in the channels it explains: a second cause must explain a
@@ -352,6 +357,7 @@ class Candidate:
     warnings: list = field(default_factory=list)
     shrinkage_explained: float = 0.0
     explained_channels: list = field(default_factory=list)
+    confounded_by: list = field(default_factory=list)
 
 
 def removal_ratio(target, S_from, S_to):
@@ -371,6 +377,26 @@ def explained_shrinkage(target, S_from, S_to):
     g0, g1 = target.gap_by_channel(S_from), target.gap_by_channel(S_to)
     before = sum(g0[c] for c in codes)
     return (1.0 - sum(g1[c] for c in codes) / before) if before > 0 else 0.0, codes
+
+
+def is_longitudinal(code):
+    """An ISO-MME channel of the collision's own direction: the car's X (accelerations, displacements)."""
+    return len(code) >= 15 and code[14] == "X"
+
+
+def driving_gap(target, S_from, S_to):
+    """The longitudinal channels whose gap confounds a model that leaves them unexplained: each has residual energy
+    S_to above its U_c while the model explains no longitudinal channel (removes no more than U_c in any). The
+    collision force drives the cars' vertical and lateral motion (thesis 3.1, 4.2), so a model that changes only
+    that response cannot be credited with a vertical or lateral gap while the force it responds to is itself
+    unexplained: the cause of that force's gap may be the cause of the response's too. [] without u_val, for a
+    quantities test, without longitudinal channels, or when the model acts on the collision force."""
+    if target.U is None or target.p is None:
+        return []
+    xs = [c for c in target.codes if is_longitudinal(c)]
+    if any(S_from[c] - S_to[c] > target.U[c] for c in xs):
+        return []
+    return [c for c in xs if S_to[c] > target.U[c]]
 
 
 def nuisance_at_bound(nuisance, opts):
@@ -419,6 +445,7 @@ def _candidate(name, effs, fit, target, S0, bic0, gap0, opts, nfev_grid):
                      changes=fit["changes"], nuisance=dict(fit.get("nuisance") or {}), shared=shared,
                      removed_over_uval=ratio, passes_uval=(ratio is None or ratio > 1.0),
                      shrinkage_explained=shr_x, explained_channels=chans_x,
+                     confounded_by=driving_gap(target, S0, S),
                      warnings=nuisance_warnings(fit.get("nuisance") or {}, opts, name))
 
 
@@ -440,7 +467,7 @@ def _pair_projection(scenario, e1, e2, f, target, opts, codes):
 
 def _accept(c, opts):
     return (c.passes_noise and c.passes_uval and c.criterion["delta_vs_baseline"] < -opts.bic_margin
-            and c.shrinkage_explained >= opts.min_shrinkage)
+            and c.shrinkage_explained >= opts.min_shrinkage and not c.confounded_by)
 
 
 @dataclass
@@ -483,6 +510,7 @@ class Diagnosis:
                                                              "p": self.options.noise_p,
                                                              "passes": c.passes_noise},
                     "validation_test": {"removed_over_u_val": c.removed_over_uval, "passes": c.passes_uval},
+                    "confounded_by_longitudinal_gap": c.confounded_by,
                     "meets_criteria": _accept(c, self.options), "accepted": self.accepted(c),
                     "simulations": c.nfev, "fixes": c.fixes, "nuisance": c.nuisance, "warnings": c.warnings}
         t = self.target
@@ -560,12 +588,18 @@ def pair_grid_task(scenario, names, units, target, opts):
     return units, S
 
 
-def _fit_pairs(scenario, grid_sc, effs, cands, grid_by, target, opts, ex, nz_unit):
-    """Pairs from a joint grid: every pair of the pair_top best single candidates, each on the product of the
+def _fit_pairs(scenario, grid_sc, effs, cands, grid_by, target, opts, ex, nz_unit, S_base):
+    """Pairs from a joint grid: every pair of the pair_top best single candidates (the last replaced by the best
+    one a longitudinal gap does not confound when it confounds them all), each on the product of the
     two effects' pair levels (_pair_levels) at the baseline's nuisance; the pair_refine best grid points
-    (by BIC) refined jointly with the nuisance. Returns [(effects, refined fit, grid size)]."""
+    (by BIC; those a longitudinal gap confounds, driving_gap against S_base, the baseline at the grid's nuisance,
+    after the others) refined jointly with the nuisance. Returns [(effects, refined fit, grid size)]."""
     by = {e.name: e for e in effs}
     top = [c for c in cands if c.name in by][:opts.pair_top]
+    if len(top) > 1 and all(c.confounded_by for c in top):
+        free = next((c for c in cands if c.name in by and not c.confounded_by), None)
+        if free is not None:
+            top[-1] = free
     jobs, meta = [], []
     for i in range(len(top)):
         for j in range(i + 1, len(top)):
@@ -586,7 +620,8 @@ def _fit_pairs(scenario, grid_sc, effs, cands, grid_by, target, opts, ex, nz_uni
         b = target.bic(S, len(e1.parameters) + len(e2.parameters) + len(nz_unit))
         n = best.get(key, (None, None, math.inf, 0))
         best[key] = (units, S, b, n[3] + 1) if b < n[2] else (n[0], n[1], n[2], n[3] + 1)
-    ranked = sorted(best.items(), key=lambda kv: kv[1][2])[:opts.pair_refine]
+    ranked = sorted(best.items(), key=lambda kv: (bool(driving_gap(target, S_base, kv[1][1])), kv[1][2]))
+    ranked = ranked[:opts.pair_refine]
     args, info = [], []
     for (n1, n2), (units, S, _, ng) in ranked:
         e1, e2 = by[n1], by[n2]
@@ -626,6 +661,7 @@ def diagnose(test, scenario, effect_names=None, options: DiagnoseOptions | None 
     u_nz0 = nuisance_unit(opts, nz_start)
     n_nz = len(u_nz0)
     grid_sc = nuisance_scenario(scenario, nz_start)
+    S_grid0 = S0 if nz_start else S_nom
     val = None
     if opts.validation:
         say(f"validation uncertainty: time-step convergence and {opts.mc_samples} Monte Carlo runs")
@@ -669,7 +705,7 @@ def diagnose(test, scenario, effect_names=None, options: DiagnoseOptions | None 
     pair, pairs, n_pair_sims = None, [], 0
     if opts.pair and len(cands) >= 2:
         say("pairs: joint grid of the best candidates")
-        pf = _fit_pairs(scenario, grid_sc, effs, cands, grid_by, target, opts, ex, u_nz0)
+        pf = _fit_pairs(scenario, grid_sc, effs, cands, grid_by, target, opts, ex, u_nz0, S_grid0)
         for S_b, nz in ex.map(baseline_task, [(scenario, f["nuisance"], target, opts) for _, f, _ in pf]):
             if target.neg2loglik(S_b) < target.neg2loglik(S0):
                 S0, nz0 = S_b, nz
@@ -685,7 +721,7 @@ def diagnose(test, scenario, effect_names=None, options: DiagnoseOptions | None 
                        key=lambda c: c.bic)
         pairs = sorted((_candidate(f"{es[0].name}+{es[1].name}", es, f, target, S0, bic0, gap0, opts, ng)
                         for es, f, ng in pf), key=lambda c: c.bic)
-        pair = pairs[0] if pairs else None
+        pair = next((c for c in pairs if not c.confounded_by), pairs[0] if pairs else None)
     accepted = [c for c in cands if _accept(c, opts)]
     verdict = accepted[0].name if accepted else "none"
     if pair is not None and _accept(pair, opts):
@@ -700,6 +736,7 @@ def diagnose(test, scenario, effect_names=None, options: DiagnoseOptions | None 
                 and (r_extra is None or r_extra > 1.0)):
             verdict = pair.name
     warnings = nuisance_warnings(nz0, opts, "baseline")
+    warnings += confounding_warnings(cands + ([pair] if pair is not None else []), opts, target)
     d = Diagnosis(verdict=verdict, effects=cands, pair=pair, pairs=pairs,
                   baseline={"gap": gap0, "bic": bic0, "by_channel": target.gap_by_channel(S0), "nuisance": nz0,
                             "gap_at_stated_conditions": target.gap(S_nom), "S": S0,
@@ -726,6 +763,20 @@ def diagnose(test, scenario, effect_names=None, options: DiagnoseOptions | None 
                 "simulations": 1 + base_fit["nfev"] + len(jobs) + sum(f["nfev"] for f in fits) + n_pair_sims
                 + (2 + opts.mc_samples if val is not None else 0)}
     return d
+
+
+def confounding_warnings(cands, opts, target):
+    """A candidate that would meet every criterion but is confounded by an unexplained longitudinal gap
+    (driving_gap): it is not accepted, and the warning says where the gap that decides it lies."""
+    out = []
+    for c in cands:
+        if c.confounded_by and _accept(replace(c, confounded_by=[]), opts):
+            worst = max(c.confounded_by, key=lambda x: c.S[x] / max(target.U[x], 1e-300))
+            out.append(f"{c.name} would explain the {', '.join(c.explained_channels) or 'response'} gap, but not "
+                       f"accepted: the longitudinal channels it responds to keep a gap it does not change "
+                       f"({worst}: residual energy {c.S[worst] / max(target.U[worst], 1e-300):.1f} x u_val's), "
+                       "so the cause of that gap may cause the rest")
+    return out
 
 
 def _reorder(f, es, a, b):

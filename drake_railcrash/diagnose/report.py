@@ -135,7 +135,9 @@ def html_report(d, overlay_png=None):
         r = "-" if c.removed_over_uval is None else f"{c.removed_over_uval:.3g}"
         rows.append(([e(c.name), par, e(shared), f"{c.gap_before:.4g}", f"{c.gap_after:.4g}",
                       f"{100 * c.shrinkage:.1f}%", f"{c.criterion['delta_vs_baseline']:.1f}",
-                      "yes" if c.passes_noise else "no", r, "yes" if _accept(c, d.options) else "no",
+                      "yes" if c.passes_noise else "no", r,
+                      "yes" if _accept(c, d.options) else
+                      ("no (confounded: " + e(", ".join(c.confounded_by)) + ")" if c.confounded_by else "no"),
                       "yes" if d.accepted(c) else "no"], "v" if c.name == d.verdict else None))
     fixes = []
     best = d.best()
