@@ -41,8 +41,9 @@ whether the parameters remove more than fitting noise could. Validation test (AS
 baseline's u_val = sqrt(u_num^2 + u_input^2 + u_D^2) gives per channel U_c = n_c mean(u_val^2); a candidate passes if
 in some channel the residual energy it removes exceeds U_c, and its explained shrinkage is the share of the gap it
 removes in the channels where it does (a gap no candidate explains elsewhere does not hide a cause; it is reported
-as `unexplained`). Confounding (driving_gap): a candidate that explains no longitudinal (X) channel while some
-longitudinal channel keeps residual energy above U_c is not accepted; the collision force drives the vertical and
+as `unexplained`). Confounding (driving_gap): a candidate that does not act on the collision force (changes no
+longitudinal (X) channel's residual energy by more than U_c) while some longitudinal channel keeps residual energy
+above U_c is not accepted; the collision force drives the vertical and
 lateral motion, so a model of the response alone (the suspension, the lateral offset) cannot be credited with a gap
 whose driving force is itself unexplained. Verdict: the best candidate by BIC that passes the noise and validation
 tests, is not confounded, improves BIC by more than `bic_margin` and has an explained shrinkage of at least
@@ -385,16 +386,17 @@ def is_longitudinal(code):
 
 
 def driving_gap(target, S_from, S_to):
-    """The longitudinal channels whose gap confounds a model that leaves them unexplained: each has residual energy
-    S_to above its U_c while the model explains no longitudinal channel (removes no more than U_c in any). The
-    collision force drives the cars' vertical and lateral motion (thesis 3.1, 4.2), so a model that changes only
-    that response cannot be credited with a vertical or lateral gap while the force it responds to is itself
-    unexplained: the cause of that force's gap may be the cause of the response's too. [] without u_val, for a
-    quantities test, without longitudinal channels, or when the model acts on the collision force."""
+    """The longitudinal channels whose gap confounds a model of the response alone: each has residual energy S_to
+    above its U_c while the model does not act on the collision force (changes the residual energy of no
+    longitudinal channel by more than U_c, either way). The collision force drives the cars' vertical and lateral
+    motion (thesis 3.1, 4.2), so a model that changes only that response cannot be credited with a vertical or
+    lateral gap while the force it responds to is itself unexplained: the cause of that force's gap may be the
+    cause of the response's too. [] without u_val, for a quantities test, without longitudinal channels, or when
+    the model acts on the collision force (whose own fit the BIC and the other criteria judge)."""
     if target.U is None or target.p is None:
         return []
     xs = [c for c in target.codes if is_longitudinal(c)]
-    if any(S_from[c] - S_to[c] > target.U[c] for c in xs):
+    if any(abs(S_from[c] - S_to[c]) > target.U[c] for c in xs):
         return []
     return [c for c in xs if S_to[c] > target.U[c]]
 

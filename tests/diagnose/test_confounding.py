@@ -1,7 +1,7 @@
 """The confounding rule (diagnose.attribution.driving_gap): a model that changes only the cars' vertical or lateral
 response is not credited with a gap there while the longitudinal channels, whose collision force drives that
-response, keep a gap beyond u_val that it does not change. Residual energies are built from signals whose
-differences are known, so each case's answer follows from the definition."""
+response, keep a gap beyond u_val that it does not change (by more than U_c, either way). Residual energies are
+built from signals whose differences are known, so each case's answer follows from the definition."""
 from dataclasses import replace
 
 import numpy as np
@@ -42,6 +42,9 @@ def test_a_response_model_is_confounded_by_an_unexplained_longitudinal_gap():
     assert driving_gap(tgt, base, response_fit) == [X]
     force_fit = _S(tgt, pulse, 0.5 * bounce)            # acts on the force: not a response-only model
     assert driving_gap(tgt, base, force_fit) == []
+    worse_force = _S(tgt, pulse * 1.2, bounce)          # acts on the force too, for the worse: the BIC judges it
+    assert worse_force[X] - base[X] > tgt.U[X]
+    assert driving_gap(tgt, base, worse_force) == []
 
 
 def test_no_confounding_when_the_force_agrees_within_u_val_or_without_u_val():
