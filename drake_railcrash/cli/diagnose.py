@@ -48,6 +48,8 @@ def add_parsers(sub):
                    help="override a key of --scenario and --holdout-scenario (the model's conditions), e.g. "
                    "simulation.time_step_s=4e-4")
     p.add_argument("--budget", choices=("full", "reduced"), default="full", help=BUDGET_HELP)
+    p.add_argument("--interval-level", type=float, default=0.95,
+                   help="confidence of the verdict's likelihood-ratio parameter intervals (0: none)")
     p.add_argument("--speed-sd", type=float, default=0.01, help="stated impact speed uncertainty, 1 sigma, fraction")
     p.add_argument("--mass-sd", type=float, default=0.01, help="stated car mass uncertainty, 1 sigma, fraction")
     p.add_argument("--crush-sd", type=float, default=0.05, help="crush curve force uncertainty, 1 sigma, fraction")
@@ -134,12 +136,15 @@ def cmd_diagnose(args):
     for key in ("speed_sd", "mass_sd", "crush_sd"):
         if not 0 <= getattr(args, key) < 0.5:
             raise InputError("--" + key.replace("_", "-"), key, "must be a fraction in [0, 0.5)")
+    if not 0 <= args.interval_level < 1:
+        raise InputError("--interval-level", "interval_level", "must be a confidence in [0, 1) (0: no intervals)")
     if args.mc_samples is not None and args.mc_samples < 2:
         raise InputError("--mc-samples", "mc_samples", "needs at least 2 runs for a standard deviation")
     opts = budget_options(DiagnoseOptions(eval_s=args.eval_s, cache_dir=str(Path(args.cache or out / "cache")),
                                           report=not args.no_report, stations=args.stations,
                                           validation=not args.no_validation, speed_sd=args.speed_sd,
-                                          mass_sd=args.mass_sd, crush_sd=args.crush_sd), args.budget)
+                                          mass_sd=args.mass_sd, crush_sd=args.crush_sd,
+                                          interval_level=args.interval_level), args.budget)
     if args.mc_samples is not None:
         opts = replace(opts, mc_samples=args.mc_samples)
     client, close = _client(args, out / ".dask")
@@ -155,6 +160,7 @@ def cmd_diagnose(args):
 
 
 def format_diagnosis(d):
+    from drake_railcrash.diagnose.intervals import words as iv_words
     lines = [f"  verdict: {d.verdict}   (baseline gap {d.baseline['gap']:.4g}; {d.timing.get('simulations')} "
              f"simulations, {d.timing.get('total_s', 0):.0f} s)",
              f"  {'effect':36s} {'dBIC':>9s} {'gap after':>10s} {'shrink':>7s} {'noise':>5s} {'rm/u_val':>8s}  "
@@ -164,6 +170,10 @@ def format_diagnosis(d):
         uv = "-" if c.removed_over_uval is None else f"{c.removed_over_uval:.3g}"
         lines.append(f"  {c.name:36s} {c.criterion['delta_vs_baseline']:9.1f} {c.gap_after:10.4g} "
                      f"{100 * c.shrinkage:6.1f}% {'ok' if c.passes_noise else 'no':>5s} {uv:>8s}  {par}")
+    best = d.best()
+    if best is not None and best.intervals:
+        lines.append(f"  {100 * best.intervals['level']:g}% intervals ({best.intervals['method']}): "
+                     + "; ".join(iv_words(k, x) for k, x in best.intervals["parameters"].items()))
     for w in d.warnings:
         lines.append(f"  warning: {w}")
     if d.unexplained:

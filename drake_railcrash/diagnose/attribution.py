@@ -20,7 +20,9 @@ reflective) from the best grid point on the residual vector weighted per channel
 point (so that its sum of squares approximates the Gaussian log-likelihood with an unknown variance per channel).
 Finite-difference steps: `diff_step` of an effect's fit range, `nuisance_diff_step` (0.05: 0.3% of speed or
 mass) of the nuisance's; smaller nuisance steps sit in the simulations' numerical noise and stall the fit.
-Uncertainty: the Gauss-Newton covariance (J^T J)^-1 of the final Jacobian, scaled by the residual variance.
+Uncertainty: the Gauss-Newton covariance (J^T J)^-1 of the final Jacobian, scaled by the residual variance; and
+for the verdict, likelihood-ratio intervals along each parameter (diagnose.intervals), one-sided where the test
+bounds a parameter on one side only (Coulomb friction once the wall holds the car's end).
 
 Measurement nuisance: a test's impact speed and car masses are measured, typically to about +/-2% (speed traps and
 weighing; general knowledge of test uncertainty, not the generator's numbers). Every model, the baseline included, is
@@ -80,6 +82,7 @@ from scipy.optimize import least_squares
 from scipy.stats import chi2
 
 from drake_railcrash.diagnose import effects as fx
+from drake_railcrash.diagnose import intervals as iv
 from drake_railcrash.units import FT
 
 from drake_railcrash.diagnose.signals import (DiagnoseOptions, process_data, simulate_processed)
@@ -359,6 +362,7 @@ class Candidate:
     shrinkage_explained: float = 0.0
     explained_channels: list = field(default_factory=list)
     confounded_by: list = field(default_factory=list)
+    intervals: dict | None = None
 
 
 def removal_ratio(target, S_from, S_to):
@@ -514,6 +518,7 @@ class Diagnosis:
                     "validation_test": {"removed_over_u_val": c.removed_over_uval, "passes": c.passes_uval},
                     "confounded_by_longitudinal_gap": c.confounded_by,
                     "meets_criteria": _accept(c, self.options), "accepted": self.accepted(c),
+                    "intervals": c.intervals,
                     "simulations": c.nfev, "fixes": c.fixes, "nuisance": c.nuisance, "warnings": c.warnings}
         t = self.target
         return {
@@ -746,8 +751,17 @@ def diagnose(test, scenario, effect_names=None, options: DiagnoseOptions | None 
                                              if target.U is not None else None)},
                   target=target, scenario=scenario, options=opts,
                   test_source=str(source) if source else _source_of(test))
+    n_probe = 0
     if d.best() is not None:
         warnings += d.best().warnings
+        if opts.interval_level > 0:
+            say(f"the verdict's {100 * opts.interval_level:g}% likelihood-ratio intervals")
+            best = d.best()
+            probes = iv.plan(best, scenario)
+            sc_best = nuisance_scenario(scenario, best.nuisance)
+            energies = ex.map(iv.probe_task, [(sc_best, pr[4], target, opts) for pr in probes])
+            best.intervals = iv.intervals(best, probes, energies, target, target.scenario, opts.interval_level)
+            n_probe = len(probes)
     d.warnings = warnings
     if val is not None:
         sims = {"baseline": val.base}
@@ -763,7 +777,7 @@ def diagnose(test, scenario, effect_names=None, options: DiagnoseOptions | None 
         d.holdout = evaluate_holdout(d, holdout, holdout_scenario or scenario, client)
     d.timing = {"grid_s": t_grid, "fit_s": t_fit - t_grid, "total_s": time.perf_counter() - t_start,
                 "simulations": 1 + base_fit["nfev"] + len(jobs) + sum(f["nfev"] for f in fits) + n_pair_sims
-                + (2 + opts.mc_samples if val is not None else 0)}
+                + (2 + opts.mc_samples if val is not None else 0) + n_probe}
     return d
 
 

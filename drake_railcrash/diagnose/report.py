@@ -9,6 +9,7 @@ import numpy as np
 
 from drake_railcrash.diagnose import effects as fx
 from drake_railcrash.diagnose.attribution import _accept, nuisance_scenario
+from drake_railcrash.diagnose.intervals import words as iv_words
 from drake_railcrash.units import G0, IN, MPH
 from drake_railcrash.errors import InputError
 from drake_railcrash.io.atomic import write_text
@@ -132,6 +133,9 @@ def html_report(d, overlay_png=None):
         par = ", ".join(f"{k} = {v:.4g} &plusmn; {(c.uncertainty.get(k) or float('nan')):.2g}"
                         for k, v in c.parameters.items())
         shared = ", ".join(f"{k} = {v:.4g}" for k, v in c.shared.items()) or "-"
+        if c.intervals:
+            ivs = "; ".join(iv_words(k, x) for k, x in c.intervals["parameters"].items())
+            par += f" ({100 * c.intervals['level']:g}%: {e(ivs)})"
         r = "-" if c.removed_over_uval is None else f"{c.removed_over_uval:.3g}"
         rows.append(([e(c.name), par, e(shared), f"{c.gap_before:.4g}", f"{c.gap_after:.4g}",
                       f"{100 * c.shrinkage:.1f}%", f"{c.criterion['delta_vs_baseline']:.1f}",

@@ -56,6 +56,7 @@ class DiagnoseOptions:
     pair_grid_levels: int = 4
     pair_refine: int = 2
     validation: bool = True
+    interval_level: float = 0.95
     mc_samples: int = 12
     mc_seed: int = 15
     speed_sd: float = 0.01

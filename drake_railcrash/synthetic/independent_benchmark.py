@@ -67,6 +67,15 @@ def _relative_error(answer, candidate_shared, effect):
     return key, abs(candidate_shared[key] - answer[key]) / abs(answer[key])
 
 
+def _in_interval(answer, intervals, key):
+    """Whether the true primary parameter lies in the verdict's shared-form likelihood-ratio interval (None
+    without one); an open end counts as unbounded."""
+    if not intervals or key not in intervals.get("shared", {}) or key not in answer:
+        return None
+    r, v = intervals["shared"][key], answer[key]
+    return bool((r["lo_open"] or v >= r["lo"]) and (r["hi_open"] or v <= r["hi"]))
+
+
 def diagnose_case(g, options, client=None, candidates=None):
     """Diagnoses one generated case blind; returns its row."""
     from drake_railcrash.diagnose import diagnose
@@ -84,6 +93,7 @@ def diagnose_case(g, options, client=None, candidates=None):
            "verdict": d.verdict, "correct": d.verdict == a["effect"],
            "fitted": best.parameters if best else {}, "shared": best.shared if best else {},
            "uncertainty": best.uncertainty if best else {},
+           "intervals": best.intervals if best else None,
            "ranking": [(c.name, c.criterion["delta_vs_baseline"], c.shrinkage, c.removed_over_uval)
                        for c in d.effects],
            "pairs": [(c.name, c.criterion["delta_vs_baseline"], c.shrinkage, c.removed_over_uval) for c in d.pairs],
@@ -95,6 +105,7 @@ def diagnose_case(g, options, client=None, candidates=None):
            "seconds": time.perf_counter() - t1, "simulations": d.timing["simulations"]}
     if a["kind"] == "effect" and row["correct"]:
         row["primary_key"], row["primary_error"] = _relative_error(a["parameters"], row["shared"], a["effect"])
+        row["primary_in_interval"] = _in_interval(a["parameters"], row["intervals"], row["primary_key"])
     elif a["kind"] == "pair" and row["correct"]:
         errs = {}
         for eff, p in a["parameters_by_effect"].items():
@@ -162,6 +173,11 @@ def _rate(rows, pred):
     return (sum(1 for r in rows if pred(r)) / len(rows)) if rows else None
 
 
+def _one_sided(row):
+    r = (row.get("intervals") or {}).get("shared", {}).get(row.get("primary_key"))
+    return bool(r and (r["lo_open"] or r["hi_open"]))
+
+
 def score(rows):
     """The measures of the issue's floors, per kind of case."""
     single = [r for r in rows if r["kind"] == "effect"]
@@ -185,6 +201,9 @@ def score(rows):
         "pairs_exact": sum(r["correct"] for r in pairs), "n_pairs": len(pairs),
         "parameter_within_25pct": _rate(with_param, lambda r: r["primary_error"] <= 0.25),
         "n_parameter_cases": len(with_param),
+        "parameter_in_interval": _rate([r for r in with_param if r.get("primary_in_interval") is not None],
+                                       lambda r: r["primary_in_interval"]),
+        "parameter_one_sided": sum(1 for r in with_param if _one_sided(r)),
         "median_holdout_shrinkage": statistics.median(hs) if hs else None,
         "median_holdout_shrinkage_explained": statistics.median(hs_x) if hs_x else None,
         "gap_located_in_main_channel": _rate(located, lambda r: r["gap_located"]),
@@ -213,6 +232,8 @@ def format_markdown(result):
              f"| pairs named exactly | {result['pairs_exact']} of {result['n_pairs']} | >= 3 of 4 |",
              f"| primary parameter within 25% (shared form; {result['n_parameter_cases']} right single verdicts) | "
              f"{pct(result['parameter_within_25pct'])} | >= 80% |",
+             (f"| the true primary parameter inside the verdict's 95% likelihood-ratio interval (one-sided in "
+              f"{result.get('parameter_one_sided', 0)}) | {pct(result.get('parameter_in_interval'))} | |"),
              f"| median held-out shrinkage (single effects) | "
              f"{pct(result['median_holdout_shrinkage'])} | >= 70% |",
              f"| the same, on the channels the verdict explained in the fit | "
@@ -231,6 +252,11 @@ def format_markdown(result):
         if r.get("primary_key") and r.get("primary_error") is not None:
             k = r["primary_key"]
             prim = f"{k} {r['truth_parameters'][k]:.4g} / {r['shared'][k]:.4g} ({100 * r['primary_error']:.0f}%)"
+            sh = (r.get("intervals") or {}).get("shared", {}).get(k)
+            if sh:
+                lo = "..." if sh["lo_open"] else f"{sh['lo']:.3g}"
+                hi = "..." if sh["hi_open"] else f"{sh['hi']:.3g}"
+                prim += f", 95% [{lo}, {hi}]"
         elif r.get("pair_errors"):
             prim = ", ".join(f"{k} {'-' if v is None else f'{100 * v:.0f}%'}" for k, v in r["pair_errors"].items())
         hs = "-" if not r.get("holdout") else f"{100 * r['holdout']['shrinkage']:.0f}%"
