@@ -760,8 +760,10 @@ def diagnose(test, scenario, effect_names=None, options: DiagnoseOptions | None 
             probes = iv.plan(best, scenario)
             sc_best = nuisance_scenario(scenario, best.nuisance)
             energies = ex.map(iv.probe_task, [(sc_best, pr[4], target, opts) for pr in probes])
-            best.intervals = iv.intervals(best, probes, energies, target, target.scenario, opts.interval_level)
-            n_probe = len(probes)
+            counts = ex.map(iv.counts_task, [(sc_best, best.changes, target, opts)])[0]
+            best.intervals = iv.intervals(best, probes, energies, target, target.scenario, opts.interval_level,
+                                          counts)
+            n_probe = len(probes) + 1
     d.warnings = warnings
     if val is not None:
         sims = {"baseline": val.base}

@@ -6,11 +6,20 @@ the test is the same), and a push-back force above the structure's crush force n
 There a "value +/- sd" reads as a two-sided bound the test does not give. So the verdict's candidate is probed along
 each of its parameters in turn (the others and the measurement nuisance held at their fitted values: a conditional
 interval, narrower than the profile one that re-fits the nuisance at every point), at fit-coordinate offsets
-PROBES on either side and at the parameter's fit bounds. With D(u) = -2 ln L(u) - min -2 ln L over the fit and the
-probes (attribution.Target.neg2loglik: the per-channel Gaussian likelihood with its variance unknown, or the
-quantities' known tolerances), the interval at `level` is where D <= chi2_1(level), its ends interpolated between
-the last point inside and the first outside linearly in sqrt(D) (exact where the likelihood is Gaussian). An end with no point outside up to the fit bound is open:
-the test bounds the parameter on the other side only ("friction_coefficient >= 0.12").
+PROBES on either side and at the parameter's fit bounds. The interval at `level` is where D(u) <= chi2_1(level),
+D the rise of -2 ln L over its minimum (over the fit and the probes), its ends interpolated between the last point
+inside and the first outside linearly in sqrt(D) (exact where the likelihood is Gaussian). An end with no point
+outside up to the fit bound is open: the test bounds the parameter on the other side only
+("friction_coefficient >= 0.12").
+
+Likelihood. A quantities test's tolerances are a known variance: -2 ln L = sum r^2 (attribution.Target). For time
+histories, -2 ln L = sum_c m_c ln S_c, the per-channel Gaussian likelihood with its variance unknown, where m_c is
+the effective number of independent samples of the channel's residual at the fit (effective_samples: the record
+length over the residual's integrated autocorrelation time, at most 2 B T). The ranking's BIC counts every channel
+as 2 B T samples, right for band-limited white noise; a residual left by model-form error is a slow, smooth shape
+with far fewer independent samples, and counting it as white would make the interval as narrow as if the model's
+form were right. The record is thereby weighed as what it is: a handful of independent looks at a systematic
+difference.
 
 The interval of a shared-form parameter (Effect.shared: the units both forms of an effect define) is the range of
 its values at every parameter's interval ends and at the fit, open on a side whose extreme comes from an open end.
@@ -23,6 +32,32 @@ from scipy.stats import chi2
 from drake_railcrash.diagnose import effects as fx
 
 PROBES = (0.04, 0.12, 0.3)
+
+
+def effective_samples(r, n_band):
+    """Effective number of independent samples of a residual series r (equally spaced): len(r) / tau, with tau
+    = 1 + 2 sum_k rho_k the integrated autocorrelation (in samples) summed up to its first non-positive lag,
+    capped at n_band (2 B T, the count of band-limited white noise)."""
+    r = np.asarray(r, float) - np.mean(r)
+    n = r.size
+    if n < 3 or not np.any(r):
+        return float(min(n_band, max(n, 1)))
+    f = np.fft.rfft(r, 2 * n)
+    acf = np.fft.irfft(f * np.conj(f))[:n]
+    rho = acf / acf[0]
+    stop = np.flatnonzero(rho[1:] <= 0.0)
+    k = int(stop[0]) + 1 if stop.size else n
+    tau = 1.0 + 2.0 * float(np.sum(rho[1:k]))
+    return float(min(n_band, max(n / tau, 1.0)))
+
+
+def counts_task(scenario, changes, target, opts):
+    """{channel: effective samples of the residual} of the model with `changes` at `scenario` (a Dask task;
+    None for a quantities target, whose tolerances are a known variance)."""
+    if target.p is None:
+        return None
+    r = target.residuals(target.simulate(scenario, changes, opts))
+    return {c: effective_samples(r[c], target.n_eff[c]) for c in target.codes}
 
 
 def probe_points(u):
@@ -66,19 +101,27 @@ def plan(cand, scenario):
     return out
 
 
-def intervals(cand, probes, energies, target, scenario, level):
+def _loglik(target, counts):
+    if counts is None:
+        return target.neg2loglik
+    return lambda S: float(sum(counts[c] * np.log(max(S[c], 1e-300)) for c in counts))
+
+
+def intervals(cand, probes, energies, target, scenario, level, counts=None):
     """{'parameters': {key: interval}, 'shared': {key: interval}, 'level', 'probes'} from the probes' residual
-    energies; an interval is {'lo', 'hi', 'lo_open', 'hi_open'} in the parameter's units."""
+    energies; an interval is {'lo', 'hi', 'lo_open', 'hi_open'} in the parameter's units. counts: each channel's
+    effective samples of the residual at the fit (counts_task; None: the target's own likelihood)."""
     thr = float(chi2.ppf(level, 1))
-    ref = min([target.neg2loglik(cand.S)] + [target.neg2loglik(S) for S in energies])
-    d_fit = target.neg2loglik(cand.S) - ref
+    ll = _loglik(target, counts)
+    ref = min([ll(cand.S)] + [ll(S) for S in energies])
+    d_fit = ll(cand.S) - ref
     pair = len(cand.changes) > 1
     params, shared, n_probe = {}, {}, 0
     shared_ends = {}
     for e in {pr[0].name: pr[0] for pr in probes}.values():
         u0 = e.to_unit(cand.changes[e.name])
         for j, p in enumerate(e.parameters):
-            rows = [(pr[3], target.neg2loglik(S) - ref) for pr, S in zip(probes, energies)
+            rows = [(pr[3], ll(S) - ref) for pr, S in zip(probes, energies)
                     if pr[0].name == e.name and pr[1] == j]
             n_probe += len(rows)
             us, ds = [r[0] for r in rows], [r[1] for r in rows]
@@ -103,8 +146,11 @@ def intervals(cand, probes, energies, target, scenario, level):
         lo, hi = min(vs, key=lambda t: t[0]), max(vs, key=lambda t: t[0])
         shared[f"{name}.{k}" if pair else k] = {"lo": lo[0], "hi": hi[0], "lo_open": lo[1], "hi_open": hi[1],
                                                 "value": fit_v}
+    method = "likelihood ratio, conditional on the fitted nuisance and the other parameters"
+    if counts is not None:
+        method += ", each channel weighed by its residual's effective samples"
     return {"parameters": params, "shared": shared, "level": level, "threshold": thr, "probes": n_probe,
-            "method": "likelihood ratio, conditional on the fitted nuisance and the other parameters"}
+            "method": method, "effective_samples": counts}
 
 
 def words(key, iv):

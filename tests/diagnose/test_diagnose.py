@@ -63,7 +63,8 @@ def test_measurement_nuisance_is_recovered_when_the_model_is_right(small_benchma
 def test_quantities_target_prefers_the_effect_that_made_them(tmp_path):
     """A quantities-only 'test' made from a simulation with strain-rate crush is attributed to it, with the force
     increase at 30 ft/s of crush rate (the form any rate law defines: c (30 / 10)^p) within 10%; four quantities
-    do not separate the coefficient from the exponent."""
+    do not separate the coefficient from the exponent; the truth lies inside the increase's 95% likelihood-ratio
+    interval (the quantities' tolerances are a known variance, so the likelihood is the real one)."""
     from drake_railcrash.diagnose import effects as fx
     from drake_railcrash.diagnose.signals import _sim_quantities
     from drake_railcrash.pipeline import run
@@ -78,6 +79,8 @@ def test_quantities_target_prefers_the_effect_that_made_them(tmp_path):
     assert d.verdict == "strain_rate_crush"
     fit = d.effects[0]
     assert fit.shared["dynamic_increase_at_30ftps"] == pytest.approx(0.06 * 3.0, rel=0.1)
+    iv = fit.intervals["shared"]["dynamic_increase_at_30ftps"]
+    assert iv["lo"] < 0.06 * 3.0 < iv["hi"], iv
 
 
 def test_published_tests_file_loads():

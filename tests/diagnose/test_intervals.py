@@ -71,3 +71,19 @@ def test_shared_form_interval_spans_both_parameters():
     assert sh["lo"] == pytest.approx(min(inc(c0 - z * 0.01, p0), inc(c0, p0 - z * 0.1)), rel=1e-6)
     assert sh["hi"] == pytest.approx(max(inc(c0 + z * 0.01, p0), inc(c0, p0 + z * 0.1)), rel=1e-6)
     assert out["probes"] == len(iv.plan(cand, sc))
+
+
+def test_effective_samples_of_white_and_of_smooth_residuals():
+    """Band-limited white noise has 2 B T independent samples; a smooth systematic shape (a 3 Hz misfit over
+    0.3 s, as a model-form residual) has a handful."""
+    import numpy as np
+    from scipy.signal import butter, sosfiltfilt
+    rate, T, B = 1000.0, 0.3, 60.0
+    t = np.arange(0, T, 1 / rate)
+    rng = np.random.default_rng(3)
+    sos = butter(8, B, fs=rate, output="sos")
+    white = [iv.effective_samples(sosfiltfilt(sos, rng.normal(size=20 * t.size))[:t.size * 20], 2 * B * T * 20)
+             for _ in range(5)]
+    assert np.median(white) == pytest.approx(2 * B * T * 20, rel=0.35)
+    smooth = iv.effective_samples(np.sin(2 * np.pi * 3 * t), 2 * B * T)
+    assert smooth < 5

@@ -67,3 +67,9 @@ def test_cli_on_the_published_single_car_test_writes_a_consistent_report(tmp_pat
             shown[cells[0]] = cells[-1]
     assert set(shown) == {c["name"] for c in every}
     assert {n for n, v in shown.items() if v == "yes"} == ({js["verdict"]} - {"none"})
+    if js["verdict"] != "none":
+        verdict = next(c for c in every if c["name"] == js["verdict"])
+        for key, r in verdict["intervals"]["parameters"].items():
+            assert r["lo"] <= verdict["parameters"][key] <= r["hi"], (key, r)
+        assert "95%: " in html
+    assert not any(c["intervals"] for c in every if c["name"] != js["verdict"])
