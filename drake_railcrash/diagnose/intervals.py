@@ -21,6 +21,12 @@ with far fewer independent samples, and counting it as white would make the inte
 form were right. The record is thereby weighed as what it is: a handful of independent looks at a systematic
 difference.
 
+What the intervals do not include: the model-form error. A model of the wrong form fits a biased parameter, and
+no likelihood of one test measures that bias (in the independent benchmark the truth lies inside the 95% interval
+in 2 of 18 right verdicts: benchmarks/independent_benchmark.md). The intervals say how well this model's parameter
+is determined by the test, which is what they are for: a flat side (one-sided interval), an interval much narrower
+or wider than the Gauss-Newton one.
+
 The interval of a shared-form parameter (Effect.shared: the units both forms of an effect define) is the range of
 its values at every parameter's interval ends and at the fit, open on a side whose extreme comes from an open end.
 """
@@ -146,7 +152,8 @@ def intervals(cand, probes, energies, target, scenario, level, counts=None):
         lo, hi = min(vs, key=lambda t: t[0]), max(vs, key=lambda t: t[0])
         shared[f"{name}.{k}" if pair else k] = {"lo": lo[0], "hi": hi[0], "lo_open": lo[1], "hi_open": hi[1],
                                                 "value": fit_v}
-    method = "likelihood ratio, conditional on the fitted nuisance and the other parameters"
+    method = ("statistical: likelihood ratio, conditional on the fitted nuisance and the other parameters, "
+              "without the model-form error")
     if counts is not None:
         method += ", each channel weighed by its residual's effective samples"
     return {"parameters": params, "shared": shared, "level": level, "threshold": thr, "probes": n_probe,

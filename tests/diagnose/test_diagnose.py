@@ -4,7 +4,8 @@ verdict is asserted, the held-out check, the quantities-only path and the CLI's 
 The diagnoser fits a +/-3% speed and mass nuisance with every model (docs/diagnosis.md); the generator's draws
 are never passed to it. CI settings (documented in docs/diagnosis.md): interval of evaluation 0.25 s, at most 5
 function evaluations per refinement, the two best grid candidates refined, no pair fit, 4 Monte Carlo runs for the
-validation uncertainty (12 by default), and a restricted candidate list: the three hidden effects plus wall_friction as a decoy. The full benchmark (benchmarks/gap_benchmark.md) uses every candidate."""
+validation uncertainty (12 by default), no parameter intervals (tested in test_intervals.py, on the quantities
+path here and on the pair and the CLI in test_pairs_and_report.py), and a restricted candidate list: the three hidden effects plus wall_friction as a decoy. The full benchmark (benchmarks/gap_benchmark.md) uses every candidate."""
 import json
 
 import pytest
@@ -26,6 +27,7 @@ CANDIDATES = HIDDEN + ["wall_friction"]
 def small_benchmark(tmp_path_factory):
     out = tmp_path_factory.mktemp("bench")
     opts = DiagnoseOptions(eval_s=0.25, max_nfev=5, refine_top=2, pair=False, mc_samples=4, report=False,
+                           interval_level=0.0,
                            cache_dir=str(out / "cache"))
     with start_cluster(None, 2, out / ".dask") as cluster:
         return run_benchmark(out, seeds=1, effect_names=HIDDEN, options=opts, client=cluster.client, none_cases=1,
@@ -103,6 +105,10 @@ def test_cli_errors_name_file_and_field(tmp_path, capsys):
     assert main(["diagnose", "single-car", "--scenario", "single-car", "--set", "simulation.no_such_key=1",
                  "--serial"]) == 2
     assert "simulation.no_such_key" in capsys.readouterr().err
+    assert main(["diagnose", "single-car", "--scenario", "single-car", "--interval-level", "1.5", "--serial",
+                 "--out", str(tmp_path / "iv")]) == 2
+    assert "--interval-level" in capsys.readouterr().err
+    assert not (tmp_path / "iv").exists()
 
 
 def test_synth_cli_writes_an_isomme_test_and_its_answer(tmp_path):
@@ -124,6 +130,7 @@ def test_gap_benchmark_resumes_after_an_interruption(tmp_path, monkeypatch):
     import drake_railcrash.diagnose as dg
     from drake_railcrash.errors import InputError
     opts = DiagnoseOptions(eval_s=0.25, max_nfev=5, refine_top=1, pair=False, validation=False, report=False,
+                           interval_level=0.0,
                            cache_dir=str(tmp_path / "cache"))
     kw = dict(seeds=1, effect_names=["lateral_offset"], options=opts, none_cases=1, duration_s=0.3,
               candidates=["lateral_offset", "wall_friction"], scenario_overrides=CI_SIM)

@@ -42,6 +42,10 @@ def test_slack_and_damping_together_are_named_as_the_pair(pair_diagnosis):
     assert sh["coupler_slack.joint_slack_in"] == pytest.approx(2 * SLACK_IN, rel=0.25)
     assert sh["coupler_damping.joint_damping_lbf_s_per_ft"] == pytest.approx(ADDED / 2, rel=0.35)
     assert d.best().removed_over_uval > 1
+    iv = d.best().intervals["parameters"]
+    assert set(iv) == set(d.best().parameters)
+    for key, r in iv.items():
+        assert r["lo"] <= d.best().parameters[key] <= r["hi"], (key, r)
     js = d.to_dict()
     assert [p["accepted"] for p in js["pairs"]].count(True) == 1
     assert not any(e["accepted"] for e in js["effects"])
