@@ -10,15 +10,15 @@ from drake_railcrash.errors import InputError
 
 
 BUDGET_HELP = ("reduced: fewer simulations per diagnosis for a shared or slow machine (interval of evaluation at "
-               "most 0.25 s, 5 evaluations per refinement, 3 refined singles, 6 Monte Carlo runs, one pair refined from "
-               "a 3-level joint grid of every pair of the 3 best); the settings are recorded in the results")
+               "most 0.25 s, 5 evaluations per refinement, 3 refined singles, 6 Monte Carlo runs, one pair from a "
+               "3-level joint grid of the 2 best); the settings are recorded in the results")
 
 
 def budget_options(opts, budget):
     """DiagnoseOptions for a --budget: 'full' as they are, 'reduced' with fewer simulations (BUDGET_HELP)."""
     if budget != "reduced":
         return opts
-    return replace(opts, eval_s=min(opts.eval_s, 0.25), max_nfev=5, refine_top=3, mc_samples=6, pair_top=3,
+    return replace(opts, eval_s=min(opts.eval_s, 0.25), max_nfev=5, refine_top=3, mc_samples=6, pair_top=2,
                    pair_grid_levels=3, pair_refine=1)
 
 
