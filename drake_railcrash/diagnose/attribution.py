@@ -757,7 +757,7 @@ def diagnose(test, scenario, effect_names=None, options: DiagnoseOptions | None 
         if opts.interval_level > 0:
             say(f"the verdict's {100 * opts.interval_level:g}% likelihood-ratio intervals")
             best = d.best()
-            probes = iv.plan(best, scenario)
+            probes = iv.plan(best)
             sc_best = nuisance_scenario(scenario, best.nuisance)
             energies = ex.map(iv.probe_task, [(sc_best, pr[4], target, opts) for pr in probes])
             counts = ex.map(iv.counts_task, [(sc_best, best.changes, target, opts)])[0]

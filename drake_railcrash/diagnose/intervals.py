@@ -16,10 +16,10 @@ Likelihood. A quantities test's tolerances are a known variance: -2 ln L = sum r
 histories, -2 ln L = sum_c m_c ln S_c, the per-channel Gaussian likelihood with its variance unknown, where m_c is
 the effective number of independent samples of the channel's residual at the fit (effective_samples: the record
 length over the residual's integrated autocorrelation time, at most 2 B T). The ranking's BIC counts every channel
-as 2 B T samples, right for band-limited white noise; a residual left by model-form error is a slow, smooth shape
-with far fewer independent samples, and counting it as white would make the interval as narrow as if the model's
-form were right. The record is thereby weighed as what it is: a handful of independent looks at a systematic
-difference.
+as 2 B T samples, right for band-limited white noise; a residual left by model-form error can be a slow, smooth
+shape with far fewer independent samples, and counting it as white would make the interval as narrow as if it were
+noise. (In the independent benchmark the residuals' counts are mostly 20 to 30 of 30 per channel: they are nearly
+white in the 0-60 Hz band, and the weighing widened the intervals little.)
 
 What the intervals do not include: the model-form error. A model of the wrong form fits a biased parameter, and
 no likelihood of one test measures that bias (in the independent benchmark the truth lies inside the 95% interval
@@ -91,7 +91,7 @@ def _end(us, ds, u0, thr, step):
     return last_u, True
 
 
-def plan(cand, scenario):
+def plan(cand):
     """[(effect, parameter index, fit coordinate u, probe u, changes)] of every probe of a candidate."""
     out = []
     effs = [fx.get(n) for n in cand.changes]

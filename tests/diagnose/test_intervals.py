@@ -28,7 +28,7 @@ def _candidate(name, params):
 
 
 def _run(cand, f, scenario=None, level=0.95):
-    probes = iv.plan(cand, scenario)
+    probes = iv.plan(cand)
     energies = [pr[4][cand.name] for pr in probes]
     return iv.intervals(cand, probes, energies, Analytic(f), scenario, level)
 
@@ -70,7 +70,7 @@ def test_shared_form_interval_spans_both_parameters():
     assert sh["value"] == pytest.approx(inc(c0, p0))
     assert sh["lo"] == pytest.approx(min(inc(c0 - z * 0.01, p0), inc(c0, p0 - z * 0.1)), rel=1e-6)
     assert sh["hi"] == pytest.approx(max(inc(c0 + z * 0.01, p0), inc(c0, p0 + z * 0.1)), rel=1e-6)
-    assert out["probes"] == len(iv.plan(cand, sc))
+    assert out["probes"] == len(iv.plan(cand))
 
 
 def test_effective_samples_of_white_and_of_smooth_residuals():
