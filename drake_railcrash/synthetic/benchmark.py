@@ -62,6 +62,22 @@ def _primary_error(answer, fitted, scenario, errors):
     return k, (errors.get(k) if k else None)
 
 
+def _in_interval(answer, intervals, key, scenario):
+    """Whether the answer's primary parameter (key, in the effect's shared form where it has one) lies in the
+    verdict's likelihood-ratio interval (None without one); an open end counts as unbounded."""
+    if not intervals or key is None:
+        return None
+    eff = fx.get(answer["effect"])
+    truth = eff.shared_parameters(eff.check(answer["parameters"]), scenario)
+    if key in truth and key in intervals["shared"]:
+        v, r = truth[key], intervals["shared"][key]
+    elif key in answer["parameters"] and key in intervals["parameters"]:
+        v, r = answer["parameters"][key], intervals["parameters"][key]
+    else:
+        return None
+    return bool((r["lo_open"] or v >= r["lo"]) and (r["hi_open"] or v <= r["hi"]))
+
+
 def _relative_errors(answer, fitted):
     out = {}
     for k, v in answer["parameters"].items():
@@ -119,6 +135,8 @@ def run_benchmark(out_dir, seeds=5, effect_names=None, options=None, client=None
                "fitted": best.parameters if best is not None else {},
                "uncertainty": best.uncertainty if best is not None else {},
                "relative_error": err, "primary_key": primary_key, "primary_error": primary_error,
+               "intervals": best.intervals if best is not None else None,
+               "primary_in_interval": (_in_interval(a, best.intervals, primary_key, sc) if fitted else None),
                "nuisance_fitted": d.baseline.get("nuisance"),
                "nuisance_true": {"speed_factor": a["nuisance"]["speed_factor"],
                                  "mass_factor": a["nuisance"]["mass_factor"]},
@@ -147,6 +165,12 @@ def _write_partial(out, config, rows):
     write_text(out / "benchmark.partial.json", json.dumps(finite({"config": config, "rows": rows}), indent=2))
 
 
+def _share(flags):
+    """[true, of] over the flags that are not None (None: none)."""
+    known = [f for f in flags if f is not None]
+    return [sum(known), len(known)] if known else None
+
+
 def score(rows):
     """Confusion matrix, top-1 accuracy, none-as-none rate, parameter error, held-out shrinkage."""
     labels = sorted({r["truth"] for r in rows} | {r["verdict"] for r in rows}, key=lambda s: (s == "none", s))
@@ -169,6 +193,7 @@ def score(rows):
         "parameter_within_25pct": len(within) / len(correct) if correct else None,
         "all_parameters_within_25pct": len(all_within) / len(correct) if correct else None,
         "median_primary_error": statistics.median([r["primary_error"] for r in correct]) if correct else None,
+        "parameter_in_interval": _share([r.get("primary_in_interval") for r in correct]),
         "median_holdout_shrinkage": statistics.median(hs) if hs else None,
         "median_holdout_shrinkage_correct": statistics.median(hs_ok) if hs_ok else None,
         "n_effect_cases": len(eff), "n_none_cases": len(nones),
@@ -188,6 +213,9 @@ def format_markdown(result):
              "| >= 80% |",
              f"| all fitted parameters within 25% (correct cases) | {pct(result['all_parameters_within_25pct'])} "
              "| |",
+             ("| true primary parameter inside the verdict's 95% likelihood-ratio interval (correct cases) | "
+              + (f"{result['parameter_in_interval'][0]} of {result['parameter_in_interval'][1]}"
+                 if result.get("parameter_in_interval") else "-") + " | |"),
              f"| median held-out gap shrinkage (effect cases) | {pct(result['median_holdout_shrinkage'])} | >= 70% |",
              f"| median held-out gap shrinkage (correct cases) | "
              f"{pct(result['median_holdout_shrinkage_correct'])} | |", "",
