@@ -37,17 +37,20 @@ def main(argv=None):
     eff = fx.get(a.effect)
     keys = [p.key for p in eff.parameters]
     if a.param not in keys:
-        raise InputError("--param", a.param, f"not a parameter of {a.effect} ({', '.join(keys)})")
+        ap.error(f"--param {a.param}: not a parameter of {a.effect} ({', '.join(keys)})")
     fixed = {}
     for item in a.fixed:
         k, sep, v = item.partition("=")
         if not sep or k not in keys:
-            raise InputError("--fixed", item, f"expected KEY=VALUE with KEY one of {', '.join(keys)}")
+            ap.error(f"--fixed {item}: expected KEY=VALUE with KEY one of {', '.join(keys)}")
         fixed[k] = float(v)
     with tempfile.TemporaryDirectory() as tmp:
         opts = DiagnoseOptions(cache_dir=a.cache or tmp, report=False)
         sc = load_scenario(a.scenario)
-        target = make_target(read_test(a.test), sc, opts)
+        try:
+            target = make_target(read_test(a.test), sc, opts)
+        except InputError as e:
+            ap.error(str(e))
         s2 = nuisance_scenario(sc, {"speed_scale": a.speed_scale, "mass_scale": a.mass_scale})
         base = {p.key: p.null for p in eff.parameters}
         print(f"{a.param:>14s} {'-2 ln L':>10s} " + " ".join(f"{c:>16s}" for c in target.codes), flush=True)
@@ -61,8 +64,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    try:
-        sys.exit(main())
-    except InputError as e:
-        print(f"error: {e}", file=sys.stderr)
-        sys.exit(2)
+    sys.exit(main())
