@@ -119,7 +119,8 @@ def intervals(cand, probes, energies, target, scenario, level, counts=None):
     effective samples of the residual at the fit (counts_task; None: the target's own likelihood)."""
     thr = float(chi2.ppf(level, 1))
     ll = _loglik(target, counts)
-    ref = min([ll(cand.S)] + [ll(S) for S in energies])
+    lls = [ll(S) for S in energies]
+    ref = min([ll(cand.S)] + lls)
     d_fit = ll(cand.S) - ref
     pair = len(cand.changes) > 1
     params, shared, n_probe = {}, {}, 0
@@ -127,8 +128,7 @@ def intervals(cand, probes, energies, target, scenario, level, counts=None):
     for e in {pr[0].name: pr[0] for pr in probes}.values():
         u0 = e.to_unit(cand.changes[e.name])
         for j, p in enumerate(e.parameters):
-            rows = [(pr[3], ll(S) - ref) for pr, S in zip(probes, energies)
-                    if pr[0].name == e.name and pr[1] == j]
+            rows = [(pr[3], v - ref) for pr, v in zip(probes, lls) if pr[0].name == e.name and pr[1] == j]
             n_probe += len(rows)
             us, ds = [r[0] for r in rows], [r[1] for r in rows]
             ends = []
@@ -158,6 +158,11 @@ def intervals(cand, probes, energies, target, scenario, level, counts=None):
         method += ", each channel weighed by its residual's effective samples"
     return {"parameters": params, "shared": shared, "level": level, "threshold": thr, "probes": n_probe,
             "method": method, "effective_samples": counts}
+
+
+def contains(iv, v):
+    """Whether value v lies in interval iv (an open end is unbounded)."""
+    return bool((iv["lo_open"] or v >= iv["lo"]) and (iv["hi_open"] or v <= iv["hi"]))
 
 
 def words(key, iv):

@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 from drake_railcrash.diagnose import effects as fx
+from drake_railcrash.diagnose.intervals import contains
 from drake_railcrash.io.atomic import write_text
 from drake_railcrash.io.jsonsafe import finite
 from drake_railcrash.io.partial import resumed_rows
@@ -75,7 +76,7 @@ def _in_interval(answer, intervals, key, scenario):
         v, r = answer["parameters"][key], intervals["parameters"][key]
     else:
         return None
-    return bool((r["lo_open"] or v >= r["lo"]) and (r["hi_open"] or v <= r["hi"]))
+    return contains(r, v)
 
 
 def _relative_errors(answer, fitted):

@@ -70,10 +70,10 @@ def _relative_error(answer, candidate_shared, effect):
 def _in_interval(answer, intervals, key):
     """Whether the true primary parameter lies in the verdict's shared-form likelihood-ratio interval (None
     without one); an open end counts as unbounded."""
+    from drake_railcrash.diagnose.intervals import contains
     if not intervals or key not in intervals.get("shared", {}) or key not in answer:
         return None
-    r, v = intervals["shared"][key], answer[key]
-    return bool((r["lo_open"] or v >= r["lo"]) and (r["hi_open"] or v <= r["hi"]))
+    return contains(intervals["shared"][key], answer[key])
 
 
 def diagnose_case(g, options, client=None, candidates=None):
