@@ -2,6 +2,7 @@
 processes bound to 127.0.0.1 with no dashboard by default, or an existing cluster by address (or Client)."""
 from __future__ import annotations
 
+import logging
 import shutil
 import signal
 import threading
@@ -24,6 +25,35 @@ class IgnoreSigint(_WorkerPlugin):
     def setup(self, worker):
         if threading.current_thread() is threading.main_thread():
             signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+class HeartbeatAtCloseFilter(logging.Filter):
+    """Drops distributed's "Failed to communicate with scheduler during heartbeat" error once its worker is no longer
+    running: a heartbeat in flight when the worker closes fails on the worker's own closing connection pool and
+    logs a traceback (a race in distributed, dask/distributed#7192), which a user pressing Ctrl-C would read as a
+    crash. While the worker runs (or is paused) the message is kept."""
+
+    MESSAGE = "Failed to communicate with scheduler during heartbeat"
+    CLOSING = ("closing", "closing_gracefully", "closed")
+
+    def __init__(self, worker):
+        super().__init__()
+        self.worker = worker
+
+    def filter(self, record):
+        if not record.getMessage().startswith(self.MESSAGE):
+            return True
+        return getattr(getattr(self.worker, "status", None), "name", "running") not in self.CLOSING
+
+
+class QuietHeartbeatAtClose(_WorkerPlugin):
+    """Installs HeartbeatAtCloseFilter on each worker of our own cluster."""
+
+    name = "railcrash-quiet-heartbeat-at-close"
+    idempotent = True
+
+    def setup(self, worker):
+        logging.getLogger("distributed.worker").addFilter(HeartbeatAtCloseFilter(worker))
 
 
 @dataclass
@@ -77,4 +107,5 @@ def start_cluster(scheduler=None, workers=2, scratch=None, allowed_failures=None
                              local_directory=str(scratch) if scratch is not None else None, **http)
     client = Client(local)
     client.register_plugin(IgnoreSigint())
+    client.register_plugin(QuietHeartbeatAtClose())
     return Cluster(client, local, scratch)

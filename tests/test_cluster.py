@@ -21,6 +21,13 @@ def _listening(pids):
     return out
 
 
+def _has_heartbeat_filter():
+    import logging
+
+    from drake_railcrash.cluster import HeartbeatAtCloseFilter
+    return any(isinstance(f, HeartbeatAtCloseFilter) for f in logging.getLogger("distributed.worker").filters)
+
+
 def test_local_cluster_is_loopback_only_and_closes_clean(tmp_path):
     scratch = tmp_path / "scratch"
     cluster = start_cluster(None, 2, scratch)
@@ -39,9 +46,36 @@ def test_local_cluster_is_loopback_only_and_closes_clean(tmp_path):
         assert addrs and {a.ip for a in addrs} == {"127.0.0.1"}
         assert 8787 not in {a.port for a in addrs}
         assert client.submit(lambda x: x * 2, 21).result() == 42
+        assert all(client.run(_has_heartbeat_filter).values())
         assert scratch.is_dir()
     finally:
         cluster.close()
     assert not scratch.exists()
     gone, alive = psutil.wait_procs([psutil.Process(p) for p in set(pids.values()) if psutil.pid_exists(p)], 10)
     assert not alive
+
+
+def test_heartbeat_failure_is_dropped_only_once_the_worker_closes():
+    """distributed logs a heartbeat traceback when a heartbeat in flight meets the closing worker's connection pool
+    (dask/distributed#7192); the workers' filter drops that record while the worker closes and keeps it, and every
+    other record, while it runs or is paused."""
+    import logging
+    from types import SimpleNamespace
+
+    from distributed.core import Status
+
+    from drake_railcrash.cluster import HeartbeatAtCloseFilter
+
+    def record(msg):
+        return logging.LogRecord("distributed.worker", logging.ERROR, __file__, 1, msg, None, None)
+
+    heartbeat = record("Failed to communicate with scheduler during heartbeat.")
+    worker = SimpleNamespace(status=Status.running)
+    f = HeartbeatAtCloseFilter(worker)
+    assert f.filter(heartbeat)
+    worker.status = Status.paused
+    assert f.filter(heartbeat)
+    for s in (Status.closing, Status.closing_gracefully, Status.closed):
+        worker.status = s
+        assert not f.filter(heartbeat)
+        assert f.filter(record("Compute Failed"))
