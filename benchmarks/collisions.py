@@ -48,6 +48,16 @@ CASES = [
     ("en15227-1", "en15227-scenario1", {}, "based on EN 15227 scenario 1, 36 km/h"),
     ("en15227-2", "en15227-scenario2", {}, "based on EN 15227 scenario 2, 36 km/h"),
 ]
+# The lead's lateral misalignment (assumed 1 in in both test scenarios; 49 CFR 238.707(a) prescribes 3 in): lateral
+# buckling is an instability, so its onset is a sensitivity, not a result. "strut": the CEM train with its coupled
+# joints' couplers as struts on their draft gears (no push-back), the mechanism the CEM design removes.
+SENSITIVITY_OFFSETS_IN = (2.0, 2.5, 3.0, 4.0)
+STRUT = {"cem_end.coupled_pushback": False}
+CASES += [(f"{k}-lead-{o:g}in", sc, {"collision.lead_lateral_offset_in": o}, f"{what}, the lead {o:g} in laterally")
+          for k, sc, what in (("2002", "train-to-train-2002", "2002 conventional"),
+                              ("2006", "train-to-train-2006-cem", "2006 CEM")) for o in SENSITIVITY_OFFSETS_IN]
+CASES += [(f"2006-strut-lead-{o:g}in", "train-to-train-2006-cem", {**STRUT, "collision.lead_lateral_offset_in": o},
+           f"2006 CEM with strut couplers at the coupled joints, the lead {o:g} in laterally") for o in (1.0, 3.0)]
 
 
 def measure(key, scenario, overrides):
@@ -64,7 +74,7 @@ def measure(key, scenario, overrides):
     out.update({k: s[k] for k in (
         "kind", "kinetic_energy_ftlbf", "lead_crush_ft", "lead_crush_m", "struck_end_crush_ft", "total_crush_ft",
         "interfaces_crushed", "override", "climber", "underframe_elevation_change_in", "climb_angle_deg",
-        "lead_wheel_rise_in", "first_interface_override", "fra_238_707", "sawtooth", "derailed",
+        "lead_wheel_rise_in", "first_interface_override", "fra_238_707", "sawtooth", "sawtooth_standing", "derailed",
         "energy_balance_max_drift", "energy_dissipated_fraction", "crush_energy_fraction", "peak_interface_force_lbf",
         "lead_offset_in", "connected_offset_in", "closing_speed_mph")})
     out["lead_peak_accel_g"] = lead["peak_accel_g"]
@@ -74,8 +84,10 @@ def measure(key, scenario, overrides):
                                              "override", "max_pushback_ft")} for r in s["interfaces"]]
     out["ends"] = [{k: e[k] for k in ("name", "max_crush_ft", "energy_ftlbf")} for e in s["ends"]
                    if e["max_crush_ft"] >= 0.05]
-    out["vehicles"] = [{k: v[k] for k in ("name", "role", "peak_accel_g", "crush_energy_ftlbf", "derailed")}
-                       for v in s["vehicles"]]
+    out["vehicles"] = [{k: v[k] for k in ("name", "role", "peak_accel_g", "crush_energy_ftlbf", "derailed",
+                                          "max_yaw_deg")} for v in s["vehicles"]]
+    out["couplers"] = [{k: c[k] for k in ("joint", "max_force_lbf", "max_lateral_offset_in", "max_pushback_ft")}
+                       for c in s["couplers"]]
     if "en_15227" in s:
         out["en_15227"] = s["en_15227"]
     return out
@@ -121,14 +133,17 @@ def render(m):
               f"| climb angle of the cab car | about 20 deg | {a['climb_angle_deg']:.1f} deg | - | - |",
               f"| cab car (lead end) crush | about 20 ft (22 ft) | {a['lead_crush_ft']:.1f} ft ({a['lead_crush_m']:.2f} m) "
               f"| 15 to 25 ft | {mark(15 <= a['lead_crush_ft'] <= 25)} |",
-              f"| saw-tooth buckling, first couplings | first three | run of {saw['sawtooth_run']} alternating "
-              f"(buckled joints {saw['buckled_joints']}; peak offsets "
-              f"{', '.join(f'{x:.1f}' for x in saw['peak_offsets_in'])} in) | first couplings | "
+              f"| saw-tooth buckling, first couplings | first three | run of {saw['sawtooth_run']}"
+              f"{' (' + saw['pattern'] + ')' if saw.get('pattern') else ''} (buckled joints {saw['buckled_joints']}; "
+              f"peak offsets {', '.join(f'{x:.1f}' for x in saw['peak_offsets_in'])} in) | first couplings | "
               f"{mark(saw['sawtooth_run'] >= 2)} |",
               f"| derailed | all cars | {', '.join(a['derailed']) or 'none'} | - | - |",
               f"| energy balance (largest drift) | - | {100 * a['energy_balance_max_drift']:.2f} % | within 2 % | "
               f"{mark(a['energy_balance_max_drift'] < 0.02)} |", ""]
     if b:
+        moving = [c for c in b["couplers"] if c["joint"].startswith("A")]
+        pushed = ", ".join(f"{c['max_pushback_ft']:.2f}" for c in moving)
+        pin_max = max(c["max_force_lbf"] for c in moving)
         L += ["## CEM train-to-train, 2006 (train-to-train-2006-cem)", "",
               "| quantity | published | model | target | |", "|---|---|---|---|---|",
               f"| override | none | {'yes' if b['override'] else 'no'}; elevation change "
@@ -140,7 +155,10 @@ def render(m):
               f"{b['interfaces_crushed']} | several | {mark(b['interfaces_crushed'] >= 3)} |",
               f"| total crush, all ends | about 18 ft (press) | {b['total_crush_ft']:.1f} ft | - | - |",
               f"| lateral buckling | none | saw-tooth run {b['sawtooth']['sawtooth_run']}, buckled joints "
-              f"{b['sawtooth']['buckled_joints']} | none | {mark(not b['sawtooth']['buckled_joints'])} |",
+              f"{b['sawtooth']['buckled_joints']} (standing consist: {b['sawtooth_standing']['buckled_joints']}) | "
+              f"none | {mark(not b['sawtooth']['buckled_joints'] and not b['sawtooth_standing']['buckled_joints'])} |",
+              f"| coupled joints' push-back (moving consist) | push-back couplers | {pushed} ft, pins at most "
+              f"{pin_max:,.0f} lbf | - | - |",
               f"| derailed | none (press) | {', '.join(b['derailed']) or 'none'} | - | "
               f"{mark(not b['derailed'])} |",
               f"| energy balance (largest drift) | - | {100 * b['energy_balance_max_drift']:.2f} % | within 2 % | "
@@ -188,6 +206,7 @@ def render(m):
                      f"{cw['mean_decel_g']:.1f} G | - | - |")
         L += [f"| energy balance | - | {100 * c['energy_balance_max_drift']:.2f} % | within 2 % | "
               f"{mark(c['energy_balance_max_drift'] < 0.02)} |", ""]
+    L += _sensitivity(m)
     rows = [k for k in m if k.startswith("238.707") or k == "appendix-g"]
     if rows:
         L += ["## 49 CFR 238.707 override, in the 238.705(a) / Appendix G scenario (based on)", "",
@@ -226,6 +245,37 @@ def render(m):
     L += [f"| {k} | {r['simulated_s']:g} | {r['wall_time_s']:.1f} | {r['cpu_time_s']:.1f} |" for k, r in m.items()]
     L += ["", "The machine is shared (2 cores); wall times include other load, CPU times are this process's.", ""]
     return "\n".join(L)
+
+
+def _sensitivity(m):
+    """The lateral-buckling sensitivity to the lead's lateral misalignment, 2002 against 2006."""
+    cols = [("2002", "2002 conventional"), ("2006", "2006 CEM"), ("2006-strut", "2006 CEM, strut couplers")]
+
+    def case(key, o):
+        return m.get(key) if o == 1.0 and key in m else m.get(f"{key}-lead-{o:g}in")
+
+    offsets = [1.0] + list(SENSITIVITY_OFFSETS_IN)
+    if not any(case(k, o) for k, _ in cols for o in offsets):
+        return []
+
+    def cell(r):
+        if r is None:
+            return "-"
+        saw, std = r["sawtooth"], r.get("sawtooth_standing", {"sawtooth_run": 0})
+        pat = f" {saw['pattern']}" if saw.get("pattern") else ""
+        return (f"{saw['sawtooth_run']}{pat}; {', '.join(str(round(x)) for x in saw['peak_offsets_in'][:3])}; "
+                f"{std['sawtooth_run']}; {len(r['derailed'])}")
+
+    L = ["## Lateral buckling against the lead's lateral misalignment (sensitivity)", "",
+         "Both test scenarios assume the lead 1 in off the struck end laterally (no source gives the tests' alignment;",
+         "49 CFR 238.707(a) prescribes 3 in for its override case). Each cell: saw-tooth run of the moving consist",
+         "(joints from the colliding end whose coupled ends stepped 6 in or more, thesis 6.3.2) and its pattern; the",
+         "first three joints' peak lateral offsets, in; the standing consist's run; vehicles derailed. \"strut\": the",
+         "CEM train with its coupled couplers as struts on their draft gears (`cem_end.coupled_pushback = false`).", "",
+         "| lead lateral offset in | " + " | ".join(c[1] for c in cols) + " |", "|---|" + "---|" * len(cols)]
+    for o in offsets:
+        L.append(f"| {o:g} | " + " | ".join(cell(case(k, o)) for k, _ in cols) + " |")
+    return L + [""]
 
 
 def main(argv=None):

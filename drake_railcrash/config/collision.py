@@ -35,6 +35,7 @@ class EndParams:
     pushback_force: float        # N (0: rigid coupler)
     pushback_stroke: float       # m
     coupler_shears: bool
+    coupled_pushback: bool       # the coupler pushes back at a coupled joint too (a CEM push-back coupler)
     anticlimber_capacity: float  # N (0: none)
     anticlimber_crush_limit: float  # m (inf: never lost)
     occupied_volume_crush: float | None  # m
@@ -60,6 +61,7 @@ class EndParams:
                    coupler_height=e.coupler_height_ft * u.FT, coupler_radius=e.coupler_radius_ft * u.FT,
                    coupler_protrusion=e.coupler_protrusion_ft * u.FT, pushback_force=e.pushback_force_lbf * u.LBF,
                    pushback_stroke=e.pushback_stroke_ft * u.FT, coupler_shears=e.coupler_shears,
+                   coupled_pushback=e.coupled_pushback,
                    anticlimber_capacity=e.anticlimber_capacity_lbf * u.LBF,
                    anticlimber_crush_limit=e.anticlimber_crush_limit_ft * u.FT if e.anticlimber_crush_limit_ft >= 0
                    else math.inf,
@@ -72,7 +74,8 @@ def wall_end():
     return EndParams(kind=WALL, curves=(), stop_stiffness=0.0, damping=0.0, underframe_height=0.0,
                      underframe_radius=0.0, deck_length=0.0, face_setback=0.0, face_top=30.0 * u.FT,
                      half_width=20.0 * u.FT, coupler_height=0.0, coupler_radius=0.0, coupler_protrusion=0.0,
-                     pushback_force=0.0, pushback_stroke=0.0, coupler_shears=False, anticlimber_capacity=0.0,
+                     pushback_force=0.0, pushback_stroke=0.0, coupler_shears=False, coupled_pushback=False,
+                     anticlimber_capacity=0.0,
                      anticlimber_crush_limit=math.inf, occupied_volume_crush=None)
 
 

@@ -363,6 +363,10 @@ class EndStructure:
                                   "end plate (or sheared off)")
     coupler_shears: bool = f(False, doc="at the end of its stroke the coupler shears off (carries nothing more) "
                              "instead of going solid")
+    coupled_pushback: bool = f(False, doc="the coupler pushes back (at pushback_force_lbf, over pushback_stroke_ft) "
+                               "at a coupled joint too, as a CEM push-back coupler does, so that the coupled ends "
+                               "meet; false: the coupled coupler is a strut on its draft gears (the thesis's two-car "
+                               "coupler)")
     anticlimber_capacity_lbf: float = f(0.0, lo=0.0, doc="vertical force engaged anticlimbers hold (the smaller of "
                                         "the two ends'); 0: no anticlimber")
     anticlimber_crush_limit_ft: float = f(-1.0, doc="crush of this end past which its anticlimber is gone (the end "
@@ -402,7 +406,7 @@ CemEnd = _end(("CemEnd", "A crash energy management end (push-back coupler, slid
                          "far as this one (1 + 1 ft): a push-back coupler exists to bring the end frames together "
                          "(config.collision.coupler_strut; docs/collisions.md)."),
               crush_curves=["crush_cem_primary.csv", "crush_cem_roof.csv", "crush_cem_occupied_volume.csv"],
-              pushback_force_lbf=2.0e5, pushback_stroke_ft=2.5, coupler_shears=False,
+              pushback_force_lbf=2.0e5, pushback_stroke_ft=2.5, coupler_shears=False, coupled_pushback=True,
               anticlimber_capacity_lbf=1.0e5, occupied_volume_crush_ft=4.0)
 RigidEnd = _end(("RigidEnd", "A locomotive end: rigid at the underframe (49 CFR 238.203(a)(3): 1,000,000 lb on the "
                              "buffer beam without permanent deformation; 238.705(a)(4)'s reference is a rigid "

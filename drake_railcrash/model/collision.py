@@ -300,12 +300,14 @@ class CollisionBuilder:
         standing = [v for v in self.vehicles if v.consist == "standing"]
         joints, self.interfaces, spec = [], [], []
         dy, dz = cp.connected_offset
-        offsets = []
+        offsets, pushback = [], []
         first = True
         for group in (moving, standing):
             for a, b in zip(group, group[1:]):
                 joints.append((plant.GetFrameByName("coupler_pivot_rear", a.instance),
                                plant.GetFrameByName("coupler_pivot_front", b.instance)))
+                pushback.append(tuple(_coupled_pushback(by_name[f"{v.name}.{side}"].params)
+                                      for v, side in ((a, "rear"), (b, "front"))))
                 off = (0.0, dy, dz) if (first and a.consist == "moving") else (0.0, 0.0, 0.0)
                 offsets.append(off)
                 name = f"{a.name}-{b.name}"
@@ -333,7 +335,8 @@ class CollisionBuilder:
             pivots = [(0.0, 0.0, 0.0)] * len(joints) + offsets
             gear = replace(prm.coupler, pin_length=pin, carrier_capacity=cp.carrier_capacity,
                            carrier_stiffness=cp.carrier_stiffness)
-            own["coupler"] = (Couplers(plant, joints, gear, pivots, rest_state=self._posed_state()), "couplers")
+            own["coupler"] = (Couplers(plant, joints, gear, pivots, rest_state=self._posed_state(), pushback=pushback,
+                                       period=self.sim.time_step), "couplers")
         own["interfaces"] = (interfaces, "end_interfaces")
         self.x_rest = self._rest_state([law for law, _ in own.values()])
         for key, (law, name) in own.items():
@@ -454,3 +457,11 @@ def make_collision_diagram(scenario, meshcat=None):
     b.connect()
     b.add_loggers()
     return b.build()
+
+
+def _coupled_pushback(e):
+    """(F_pb N, stroke m, shears) of an end's coupler at a coupled joint (config `coupled_pushback`); F_pb = 0 when
+    it does not push back there."""
+    if e.coupled_pushback and e.pushback_force > 0.0:
+        return (e.pushback_force, e.pushback_stroke, e.coupler_shears)
+    return (0.0, 0.0, False)

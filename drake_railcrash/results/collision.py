@@ -41,6 +41,7 @@ class VehicleResult:
     d: np.ndarray                # (n, 3) world displacement of the CG
     pitch: np.ndarray            # (n,) rad, front end up
     ke: np.ndarray               # (n,) J, every body of the vehicle
+    yaw: np.ndarray = None       # (n,) rad about the world z from the rest heading
 
     @property
     def position(self):
@@ -112,10 +113,12 @@ def process_collision(run, energy=None):
         om = X[vs:vs + 3].T
         acc = np.einsum("nji,nj->ni", R, np.gradient(vel, t, axis=0))
         pitch = np.arcsin(np.clip(R[:, 2, 0], -1.0, 1.0))
+        yaw = np.arctan2(R[:, 1, 0], R[:, 0, 0])
+        yaw = np.unwrap(yaw) - yaw[0]
         poses[v.name] = (R, p, vel, om)
         ke = _vehicle_ke(plant, ctx, v, X, nq, inertia, R, vel, om)
         vehicles.append(VehicleResult(v.name, v.params.role, v.consist, v.index, v.mass, acc, vel, p - p[0], pitch,
-                                      ke))
+                                      ke, yaw))
     es = run.diagnostics["end_structures"]
     ends = [EndResult(e.name, e.vehicle, e.side, es[f"{e.name}.crush_m"], es[f"{e.name}.force_N"],
                       e.params.occupied_volume_crush) for e in m.ends]
@@ -141,6 +144,8 @@ def process_collision(run, energy=None):
         co = run.diagnostics["coupler"]
         couplers = {"force": co.stack("force_N"), "travel": co.stack("travel_m"),
                     "lateral_offset": co.stack("lateral_offset_m"), "vertical_offset": co.stack("vertical_offset_m")}
+        if "joint1.pushback_a_m" in co:
+            couplers["pushback"] = co.stack("pushback_a_m") + co.stack("pushback_b_m")
     return CollisionResults(t=t, vehicles=vehicles, ends=ends, interfaces=interfaces, wheelsets=wheelsets,
                             couplers=couplers, energy=energy if energy is not None else energy_balance(run), run=run,
                             derailed=derailed)
@@ -237,6 +242,14 @@ def _wheels(plant, ctx, m, X, nq, wr):
     return out, derailed
 
 
+def _sawtooth(res, coupled, consist):
+    """`override.sawtooth` of one consist's coupled joints ("A" moving, "B" standing), from its colliding end."""
+    joints = [j for j, (info, _, _) in enumerate(coupled) if info.end_a.startswith(consist)]
+    if not joints:
+        return {"buckled_joints": [], "sawtooth_run": 0, "pattern": "", "peak_offsets_in": []}
+    return sawtooth(res.couplers["lateral_offset"][joints], SAWTOOTH_THRESHOLD)
+
+
 # ---- summary.json ----------------------------------------------------------------------------------------------
 
 
@@ -266,6 +279,7 @@ def collision_summary(res, wall_time_s=None):
             "max_pitch_deg": float(np.degrees(np.max(np.abs(v.pitch)))),
             "max_cg_rise_in": float(v.d[:, 2].max() / u.IN),
             "max_lateral_ft": float(np.max(np.abs(v.d[:, 1])) / u.FT),
+            "max_yaw_deg": float(np.degrees(v.yaw[np.argmax(np.abs(v.yaw))])),
             "initial_speed_mph": float(sign * v.v[0, 0] / u.MPH), "final_speed_mph": float(sign * v.v[-1, 0] / u.MPH),
             "kinetic_energy_initial_ftlbf": float(v.ke[0] / u.FTLBF),
             "kinetic_energy_final_ftlbf": float(v.ke[-1] / u.FTLBF),
@@ -299,10 +313,10 @@ def collision_summary(res, wall_time_s=None):
             off = res.couplers["lateral_offset"][j]
             joints.append({"joint": info.name, "max_force_lbf": float(res.couplers["force"][j].max() / u.LBF),
                            "max_lateral_offset_in": float(np.max(np.abs(off)) / u.IN),
-                           "final_lateral_offset_in": float(off[-1] / u.IN)})
-    moving_joints = [j for j, (info, _, _) in enumerate(coupled) if info.end_a.startswith("A")]
-    saw = sawtooth(res.couplers["lateral_offset"][moving_joints], SAWTOOTH_THRESHOLD) if moving_joints else \
-        {"buckled_joints": [], "sawtooth_run": 0, "peak_offsets_in": []}
+                           "final_lateral_offset_in": float(off[-1] / u.IN),
+                           "max_pushback_ft": float(res.couplers["pushback"][j].max() / u.FT)
+                           if "pushback" in res.couplers else 0.0})
+    saw, saw_standing = (_sawtooth(res, coupled, consist) for consist in ("A", "B"))
     first_wheels = [w for w in res.wheelsets if w.vehicle == m.vehicles[0].name]
     connected = next((ov for info, ov, _ in coupled if info.end_a.startswith("A1.")), None)
     checks = check_238_707(colliding, connected, first_wheels, cp.override_limit, cp.wheel_rise_limit)
@@ -341,7 +355,7 @@ def collision_summary(res, wall_time_s=None):
         "lead_wheel_rise_in": checks["wheel_rise_in"],
         "first_interface_override": bool(first[0][1].overridden) if first else False,
         "fra_238_707": checks,
-        "sawtooth": saw,
+        "sawtooth": saw, "sawtooth_standing": saw_standing,
         "derailed": [n for n, d in res.derailed.items() if d],
         "energy_balance_max_drift": float(np.max(np.abs(res.energy["drift"]))),
         "energy_balance_final": float(res.energy["drift"][-1]),

@@ -108,10 +108,14 @@ def check_238_707(colliding, connected, wheelsets_first, limit, wheel_limit):
 
 
 def sawtooth(lateral_offsets, threshold):
-    """Saw-tooth buckling of a consist's coupled joints (thesis 6.3.2): (n_joints, n) lateral offsets (m) of
-    consecutive joints from the colliding end back. A joint has buckled when its offset's magnitude passes
-    `threshold`; the buckled joints form a saw tooth when consecutive ones are offset in alternating directions at
-    their largest. Returns {buckled joints (1-based), the saw-tooth run from the first joint (count)}."""
+    """Saw-tooth buckling of a consist's coupled joints. Thesis 6.3.2: "Saw-tooth buckling is a term used to describe
+    cars that translate laterally with respect to one another, until the ends of the cars come into contact."
+    lateral_offsets: (n_joints, n) lateral offsets (m) between the coupled ends of consecutive joints from the
+    colliding end back. A joint has buckled when its offset's magnitude passes `threshold`; the saw-tooth run is the
+    number of consecutive buckled joints from the colliding end (the 2002 test: "the first three coupled
+    connections"). The pattern says how the run's joints stepped at their largest: "same side" (every joint's ends
+    stepped the same way, the cars yawed alike: a saw's teeth), "alternating" (a zig-zag) or "mixed"; "" for a run
+    of fewer than two. Returns {buckled joints (1-based), sawtooth_run, pattern, peak_offsets_in}."""
     peaks, buckled = [], []
     for j, off in enumerate(lateral_offsets):
         k = int(np.argmax(np.abs(off)))
@@ -119,8 +123,12 @@ def sawtooth(lateral_offsets, threshold):
         if abs(off[k]) >= threshold:
             buckled.append(j + 1)
     run = 0
-    for j, p in enumerate(peaks):
-        if abs(p) < threshold or (j and np.sign(p) == np.sign(peaks[j - 1])):
-            break
+    while run < len(peaks) and abs(peaks[run]) >= threshold:
         run += 1
-    return {"buckled_joints": buckled, "sawtooth_run": run, "peak_offsets_in": [p / u.IN for p in peaks]}
+    signs = np.sign(peaks[:run])
+    pattern = ""
+    if run >= 2:
+        steps = signs[1:] * signs[:-1]
+        pattern = "same side" if np.all(steps > 0) else "alternating" if np.all(steps < 0) else "mixed"
+    return {"buckled_joints": buckled, "sawtooth_run": run, "pattern": pattern,
+            "peak_offsets_in": [p / u.IN for p in peaks]}

@@ -1,6 +1,7 @@
 """Draft gear force-deflection curves (issue: stiffness or curve): the curve law against the linear law, a two-car
 run with a curve equal to the default stiffness against the default run, and a soft gear delaying the trailing
-car's first peak (thesis 6.3.2)."""
+car's first peak (thesis 6.3.2); push-back couplers at coupled CEM joints: the return mapping against the
+rigid-plastic slider's closed form, and the coupled ends meeting once the push-back has closed their gap."""
 import numpy as np
 import pytest
 
@@ -125,3 +126,93 @@ def test_listing_coupler_spline_files():
     e = np.concatenate([[0.0], np.cumsum(np.diff(x) * (f[1:] + f[:-1]) / 2)])
     assert np.interp(3.0596e6 * u.FTLBF, e, x) / u.FT == pytest.approx(2.36, abs=0.01)
     assert np.interp(1.0 * u.FT, x, e) / u.FTLBF == pytest.approx(1.53e6, rel=0.01)
+
+
+# ---- push-back couplers at coupled joints (CEM ends, config `coupled_pushback`) ----
+
+F_PB = 2.0e5 * u.LBF                   # cem_end's push-back force
+E_PB = F_PB / K                        # one gear's travel at it (inside its 3.25 in)
+
+
+def _cem_pair(speed_mph, duration_s, cab_rear="cem_end", **cem):
+    from tests.model.test_collision import _collision
+    return _collision(["cab_car", "coach"], ["locomotive"], speed_mph, duration_s,
+                      cab_car={"front_end": "cem_end", "rear_end": cab_rear},
+                      coach={"front_end": "cem_end", "rear_end": "cem_end"}, cem_end=cem)
+
+
+def _closed(model, delta):
+    """The rest state with the coach moved delta (m) toward the cab car: the coupled joint closes by delta."""
+    plant = model.plant
+    x = np.concatenate([model.x_rest, np.zeros(plant.num_velocities())])
+    coach = plant.GetBodyByName("car_body", model.vehicles[1].instance)
+    x[coach.floating_positions_start() + 4] += delta
+    return x.tolist()
+
+
+@pytest.mark.parametrize("cab_rear", ["cem_end", "conventional_end"])
+def test_push_back_return_mapping_holds_the_pin_at_the_weaker_ends_force(cab_rear):
+    """Rigid-plastic sliders in series with the two draft gears: below F_pb the gears carry k u; past it the pin
+    carries F_pb and the slider takes the closure beyond the gears' travel at F_pb (2 e per joint: delta - 2 e);
+    past its stroke a slider goes solid and the other end's takes over. A conventional end's coupler is a strut at a
+    coupled joint (its push-back is the struck end's, through the buckled draft sill), so only the coach pushes."""
+    from drake_railcrash.model.collision import make_collision_diagram
+    m = make_collision_diagram(_cem_pair(20.0, 0.1, cab_rear))
+    law = m.systems["coupler"].law
+    f_col, a_col, b_col = (law.diagnostic_names.index(f"joint1.{q}") for q in ("force_N", "pushback_a_m",
+                                                                             "pushback_b_m"))
+    f0 = law.evaluate(_closed(m, 0.0), [0.0] * 3)[1][f_col]
+    assert abs(f0) < 1e-3 * F_PB                       # at rest the pin carries nothing
+
+    def at(delta, stored=(0.0, 0.0, 0.0)):
+        rows = law.evaluate(_closed(m, delta), list(stored))[1]
+        return rows[f_col], rows[a_col], rows[b_col]
+
+    f, pa, pb = at(0.02 * u.FT)
+    assert f == pytest.approx(K * 0.01 * u.FT, rel=1e-3) and pa == pb == 0.0
+    first = 0 if cab_rear == "cem_end" else 1          # equal forces: the lead pivot first
+    f, *push = at(1.0 * u.FT)
+    assert f == pytest.approx(F_PB, rel=1e-12)
+    assert push[first] == pytest.approx(1.0 * u.FT - 2.0 * E_PB, abs=1e-4 * u.FT) and push[1 - first] == 0.0
+    stored = [0.0, 0.0, 0.0]
+    stored[first] = push[first]
+    f, *again = at(1.0 * u.FT, stored)                  # the stored travel leaves the gears at F_pb: no more push
+    assert f == pytest.approx(F_PB, rel=1e-3) and again[first] == pytest.approx(push[first], rel=1e-9)
+    f, pa, pb = at(3.5 * u.FT)
+    if cab_rear == "cem_end":
+        assert pa == pytest.approx(2.5 * u.FT) and pb == pytest.approx(1.0 * u.FT - 2.0 * E_PB, abs=1e-4 * u.FT)
+        assert f == pytest.approx(F_PB, rel=1e-12)
+    else:
+        assert pa == 0.0 and pb == pytest.approx(2.5 * u.FT)
+        assert f > 10.0 * F_PB                          # the coach's slider is solid, the cab car's end holds
+    strut = make_collision_diagram(_cem_pair(20.0, 0.1, coupled_pushback=False)).systems["coupler"].law
+    assert strut.num_discrete_states() == 0
+    f_strut = strut.evaluate(_closed(m, 1.0 * u.FT), None)[1][f_col]
+    assert f_strut > 10.0 * F_PB
+
+
+def test_push_back_couplers_bring_the_coupled_ends_together():
+    """A CEM cab car and coach at 30 mph into a standing locomotive: with push-back couplers the pin never carries
+    more than F_pb, the push-back never returns, and the coupled end faces meet (the interface takes the load) once
+    it has closed their 1.1 ft gap less the gears' 2 e; a strut coupler carries several times F_pb and the ends never
+    meet. The energy balance holds either way."""
+    out = {}
+    for cpb in (True, False):
+        res, s = run(_cem_pair(30.0, 0.4, coupled_pushback=cpb))
+        info, _, d = res.interfaces[1]
+        assert info.kind == "coupled"
+        assert s["energy_balance_max_drift"] < 0.02
+        out[cpb] = (res, d)
+    res, d = out[True]
+    f, push = res.couplers["force"][0], res.couplers["pushback"][0]
+    assert f.max() <= F_PB * (1.0 + 1e-9)
+    assert np.all(np.diff(push) >= 0.0)
+    touch = np.flatnonzero(d["force_N"] > 1.0e3)
+    assert touch.size
+    gap = res.run.model.collision.coupled_gap
+    assert push[touch[0]] == pytest.approx(gap - 2.0 * E_PB, abs=0.02 * u.FT)
+    assert d["force_N"].max() > 3.0 * F_PB             # the ends, not the pin, carry the collision then
+    res, d = out[False]
+    assert "pushback" not in res.couplers
+    assert res.couplers["force"][0].max() > 2.0 * F_PB
+    assert d["force_N"].max() == 0.0

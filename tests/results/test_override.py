@@ -63,15 +63,26 @@ def test_238_707_connected_interface_fails_the_whole_check():
     assert "assumed" in c["connected_criteria"]
 
 
-def test_sawtooth_counts_alternating_buckled_joints_from_the_colliding_end():
+def test_sawtooth_counts_consecutive_buckled_joints_from_the_colliding_end_and_names_their_pattern():
+    """Thesis 6.3.2: saw-tooth buckling is cars translating laterally with respect to one another, whichever way:
+    the run is the consecutive joints from the colliding end whose ends stepped past the threshold."""
     t = np.linspace(0, 1, 11)
     thr = 6.0 * u.IN
-    offs = np.array([10 * u.IN * t, -12 * u.IN * t, 8 * u.IN * t, 9 * u.IN * t, 1 * u.IN * t])
-    s = sawtooth(offs, thr)
+
+    def saw(*peaks_in):
+        return sawtooth(np.array([p * u.IN * t for p in peaks_in]), thr)
+
+    s = saw(10, -12, 8, 9, 1)
     assert s["buckled_joints"] == [1, 2, 3, 4]
-    assert s["sawtooth_run"] == 3                 # the 4th joint bends the same way as the 3rd
+    assert s["sawtooth_run"] == 4 and s["pattern"] == "mixed"
     assert s["peak_offsets_in"][1] == pytest.approx(-12.0)
-    inline = sawtooth(offs * 0.1, thr)
+    teeth = saw(43, 42, 13, 1)                    # every car yawed the same way, as the model's 2002 train
+    assert teeth["sawtooth_run"] == 3 and teeth["pattern"] == "same side"
+    zigzag = saw(-10, 12, -8)
+    assert zigzag["sawtooth_run"] == 3 and zigzag["pattern"] == "alternating"
+    gap = saw(10, 2, 8)                           # the run stops at the first joint that held
+    assert gap["buckled_joints"] == [1, 3] and gap["sawtooth_run"] == 1 and gap["pattern"] == ""
+    inline = saw(1, -1.2, 0.8)
     assert inline["buckled_joints"] == [] and inline["sawtooth_run"] == 0
 
 
