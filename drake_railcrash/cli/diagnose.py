@@ -123,10 +123,9 @@ def cmd_diagnose(args):
     over = parse_overrides(args.set)
     sc = load_scenario(args.scenario, over)
     hsc = load_scenario(args.holdout_scenario, over) if args.holdout_scenario else sc
-    for s in (sc, hsc):
-        if s.collision.enabled:
-            raise InputError(s.source, "collision.enabled", "diagnose attributes a gap to the wall model's effects; "
-                             "a collision scenario is not supported (railcrash compare accepts it)")
+    if hsc.collision.enabled != sc.collision.enabled:
+        raise InputError(hsc.source, "collision.enabled", "the held-out scenario must be of the test scenario's kind "
+                         f"({'a collision' if sc.collision.enabled else 'the wall model'})")
     test = _read(args.test, sc)
     hold = _read(args.holdout, hsc) if args.holdout else None
     if args.holdout_scenario and not args.holdout:
@@ -189,11 +188,17 @@ def cmd_synth(args):
     from drake_railcrash.diagnose import effects as fx
     from drake_railcrash.config.scenario import load_scenario
     from drake_railcrash.synthetic.model_generator import write_synthetic
-    sc = load_scenario(args.scenario, {"consist.speed_mph": args.speed_mph} if args.speed_mph else None)
+    sc = load_scenario(args.scenario)
+    if args.speed_mph:
+        key = "collision.moving_speed_mph" if sc.collision.enabled else "consist.speed_mph"
+        sc = load_scenario(args.scenario, {key: args.speed_mph})
     sets = fx.parse_sets(args.set)
     name = args.effect
     if name != "none":
         eff = fx.get(name, "--effect")
+        if not eff.applies(sc):
+            raise InputError("--effect", name, f"does not apply to the scenario {sc.source} (applicable: "
+                             f"{', '.join(e.name for e in fx.select(None) if e.applies(sc))})")
         for other in sets:
             if other != name:
                 raise InputError("--set", other, f"--set names effect {other}, but --effect is {name}")

@@ -138,6 +138,10 @@ def _mme_file(path):
     return str(p)
 
 
+def _speed_key(scenario):
+    return "collision.moving_speed_mph" if scenario.collision.enabled else "consist.speed_mph"
+
+
 def check_conditions(data: TestData, scenario, label="test") -> list[str]:
     """InputError if the data's header speed contradicts the scenario by more than 2% or a channel names a
     car the scenario does not have; returns warnings (masses more than 5% off)."""
@@ -147,7 +151,7 @@ def check_conditions(data: TestData, scenario, label="test") -> list[str]:
     if v is not None and v_sc > 0 and abs(v - v_sc) > SPEED_TOLERANCE * v_sc:
         raise InputError(_mme_file(data.source), "Velocity test object 1",
                          f"{label} impact speed {v:.4g} m/s ({v / u.MPH:.4g} mph) contradicts the scenario "
-                         f"{scenario.source} consist.speed_mph = {scenario.consist.speed_mph:g} by "
+                         f"{scenario.source} ({_speed_key(scenario)} = {v_sc / u.MPH:g}) by "
                          f"{100 * (v - v_sc) / v_sc:+.1f}% (limit {100 * SPEED_TOLERANCE:g}%)")
     for code in data.channels:
         car = code[0]

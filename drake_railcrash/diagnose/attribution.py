@@ -81,8 +81,10 @@ import numpy as np
 from scipy.optimize import least_squares
 from scipy.stats import chi2
 
+from drake_railcrash.diagnose import conditions
 from drake_railcrash.diagnose import effects as fx
 from drake_railcrash.diagnose import intervals as iv
+from drake_railcrash.errors import InputError
 from drake_railcrash.units import FT
 
 from drake_railcrash.diagnose.signals import (DiagnoseOptions, process_data, simulate_processed)
@@ -204,16 +206,12 @@ def nuisance_unit(opts, values=None):
 
 
 def nuisance_scenario(scenario, values):
-    """The scenario at the nuisance scales (speed and every car's mass)."""
+    """The scenario at the nuisance scales (every stated speed and every vehicle's mass, diagnose.conditions)."""
     s, m = values.get("speed_scale", 1.0), values.get("mass_scale", 1.0)
     if s == 1.0 and m == 1.0:
         return scenario
-    over = {"consist.speed_mph": scenario.consist.speed_mph * s, "car.total_mass_lbm": scenario.car.total_mass_lbm * m}
-    if scenario.consist.trailing_speed_mph >= 0:
-        over["consist.trailing_speed_mph"] = scenario.consist.trailing_speed_mph * s
-    if scenario.consist.cars > 1:
-        over["trailing_car.total_mass_lbm"] = scenario.trailing_car.total_mass_lbm * m
-    return scenario.with_overrides(over, "nuisance")
+    return scenario.with_overrides({**conditions.speed_overrides(scenario, s), **conditions.mass_overrides(scenario, [m])},
+                                   "nuisance")
 
 
 def _evaluate(scenario, changes, target, opts, codes):
@@ -655,6 +653,9 @@ def diagnose(test, scenario, effect_names=None, options: DiagnoseOptions | None 
     target = make_target(test, scenario, opts, stations)
     codes = target_codes(target)
     effs = [e for e in fx.select(effect_names) if e.applies(scenario)]
+    if effect_names and not effs:
+        raise InputError("--effects", ", ".join(effect_names), f"none applies to the scenario {scenario.source} "
+                         f"(applicable: {', '.join(e.name for e in fx.select(None) if e.applies(scenario))})")
     S_nom = target.energies(target.simulate(scenario, {}, opts))
     say("baseline: fitting the measurement nuisance")
     base_fit = ex.map(fit_nuisance, [(scenario, target, opts, None, S_nom)])[0]

@@ -186,12 +186,23 @@ def _sim_quantities(s):
     return {k: (float(v) if v is not None and math.isfinite(v) else None) for k, v in q.items()}
 
 
+def _time_zero(data, opts, detect=None):
+    """process_data's time zero of a TestData (s; 0 when its detection channel is missing, which process_data
+    reports)."""
+    detect = detect or detection_base(data.channels, data.source)
+    c1 = pick_channel(data.channels, detect)
+    if c1 is None:
+        return 0.0
+    return impact_time(c1, threshold_g=opts.threshold_g, noise_sigma=opts.noise_sigma, source=data.source).t0
+
+
 def simulate_processed(scenario, changes, opts: DiagnoseOptions, codes=None, duration_s=None, stations=None,
                        detect=None):
     """Runs scenario + changes ({effect: params}) for the interval of evaluation and processes it like a test,
     its accelerations taken at the test's stations ({base: x_m}, diagnose.stations) and time zero from the test's
-    detection channel; cached on disk (opts.cache_dir) by the resolved scenario. Returns a ProcessedSignals (with
-    summary quantities)."""
+    detection channel; cached on disk (opts.cache_dir) by the resolved scenario. A run whose time zero comes so late
+    (a collision's soft first contact) that the interval of evaluation would pass its end is run again, longer.
+    Returns a ProcessedSignals (with summary quantities)."""
     from drake_railcrash.model.builder import release_model
     from drake_railcrash.pipeline import run
     from drake_railcrash.results.channels import simulation_data
@@ -208,7 +219,16 @@ def simulate_processed(scenario, changes, opts: DiagnoseOptions, codes=None, dur
         except (OSError, ValueError, KeyError):
             pass
     res, s = run(sc, hooks=extra)
-    p = process_data(simulation_data(res, stations=stations), opts, codes, detect)
+    data = simulation_data(res, stations=stations)
+    short = _time_zero(data, opts, detect) + opts.eval_s - float(res.t[-1])
+    if short > 0.0:
+        model = res.run.model
+        del res
+        release_model(model)
+        sc = sc.with_overrides({"simulation.duration_s": sc.simulation.duration_s + short + opts.sim_margin_s})
+        res, s = run(sc, hooks=extra)
+        data = simulation_data(res, stations=stations)
+    p = process_data(data, opts, codes, detect)
     p.quantities = _sim_quantities(s)
     model = res.run.model
     del res

@@ -23,6 +23,7 @@ import math
 import numpy as np
 
 from drake_railcrash import units as u
+from drake_railcrash.diagnose import conditions
 
 BANDS_HZ = ((0.0, 5.0), (5.0, 20.0), (20.0, 60.0))
 ORDER_P = 1
@@ -42,18 +43,15 @@ def input_samples(scenario, opts):
     """The Monte Carlo's scenarios: stated speed, each car's mass and each crush curve's force scale drawn
     normal (1 sigma: opts.speed_sd, mass_sd, crush_sd; truncated at 3 sigma) from a fixed seed."""
     rng = np.random.default_rng(opts.mc_seed)
+    n_mass, n_crush = len(conditions.mass_sections(scenario)), len(conditions.crush_keys(scenario))
+    wall = not scenario.collision.enabled
     out = []
     for _ in range(opts.mc_samples):
-        z = np.clip(rng.standard_normal(6), -3.0, 3.0)
-        over = {"consist.speed_mph": scenario.consist.speed_mph * (1 + opts.speed_sd * z[0]),
-                "car.total_mass_lbm": scenario.car.total_mass_lbm * (1 + opts.mass_sd * z[1]),
-                "crush.draft_sill_scale": scenario.crush.draft_sill_scale * (1 + opts.crush_sd * z[3]),
-                "crush.side_sill_scale": scenario.crush.side_sill_scale * (1 + opts.crush_sd * z[4]),
-                "crush.roof_sill_scale": scenario.crush.roof_sill_scale * (1 + opts.crush_sd * z[5])}
-        if scenario.consist.cars > 1:
-            over["trailing_car.total_mass_lbm"] = scenario.trailing_car.total_mass_lbm * (1 + opts.mass_sd * z[2])
-        if scenario.consist.trailing_speed_mph >= 0:
-            over["consist.trailing_speed_mph"] = scenario.consist.trailing_speed_mph * (1 + opts.speed_sd * z[0])
+        z = np.clip(rng.standard_normal(6 if wall else 1 + n_mass + n_crush), -3.0, 3.0)
+        zm, zc = (z[1:3], z[3:6]) if wall else (z[1:1 + n_mass], z[1 + n_mass:])
+        over = {**conditions.speed_overrides(scenario, 1 + opts.speed_sd * z[0]),
+                **conditions.mass_overrides(scenario, [1 + opts.mass_sd * x for x in zm[:n_mass]]),
+                **conditions.crush_overrides(scenario, [1 + opts.crush_sd * x for x in zc])}
         out.append(scenario.with_overrides(over, "validation Monte Carlo"))
     return out
 
@@ -78,7 +76,8 @@ def phases(target, scenario):
     if a is None:
         return [("whole record", 0.0, float(t[-1]))]
     dt = float(t[1] - t[0])
-    v0 = scenario.consist.speed_mph * u.MPH
+    from drake_railcrash.config.parameters import test_conditions
+    v0 = test_conditions(scenario)["speeds_mps"][0]
     v = v0 + np.concatenate([[0.0], np.cumsum(0.5 * (a[1:] + a[:-1]) * dt)])
     x = np.concatenate([[0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * dt)])
     return [(w.label, w.t1, w.t2) for w in crash_phases(t, a, v, x, float(t[-1]))]

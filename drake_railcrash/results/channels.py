@@ -73,7 +73,11 @@ def station_acceleration(res, position, x_m):
     """Acceleration (n, 3), m/s^2, car body frame (x forward, y left, z up), at the point x_m forward of car
     `position`'s CG on the body's axis: v_P = v + omega x R r differentiated (a rigid body: a + alpha x r +
     omega x (omega x r)); a station behind a flexible body's segment boundary (segment_boundary_x) moves with
-    the rear segment, v_P + R x_hat dq/dt + omega x R x_hat q."""
+    the rear segment, v_P + R x_hat dq/dt + omega x R x_hat q. A collision run's vehicles:
+    results.collision.collision_station_acceleration."""
+    if getattr(res, "kind", "wall") == "collision":
+        from drake_railcrash.results.collision import collision_station_acceleration
+        return collision_station_acceleration(res, position, x_m)
     m = res.run.model
     plant = m.plant
     car = next(c for c in m.cars if c.position == position)

@@ -56,6 +56,7 @@ SCENARIO_OF = {"coupler_slack": "two-car", "coupler_damping": "two-car"}
 HOLDOUT_SPEED_MPH = {"single-car": 28.0, "two-car": 21.0}
 HOLDOUT_SPEED_OF = {}
 CHANNEL_KEYS = ("CG0000ACX", "CG0000ACY", "CG0000ACZ", "FR0000DSY", "FR0000DSZ")
+COLLISION_CHANNEL_KEYS = ("CG0000ACX", "CG0000ACY", "CG0000ACZ")   # a collision run has no front-end transducer
 PRE_IMPACT_S = 0.1
 
 
@@ -109,7 +110,13 @@ def _rng(seed, label):
 
 
 def true_scenario(scenario, nuisance, duration_s):
-    """The scenario the 'test' actually ran: speed and masses off by the nuisance factors."""
+    """The scenario the 'test' actually ran: speed and masses off by the nuisance factors (a collision: the moving
+    consist's speed, each vehicle type's mass by its own factor, diagnose.conditions)."""
+    if scenario.collision.enabled:
+        from drake_railcrash.diagnose import conditions
+        over = {**conditions.speed_overrides(scenario, nuisance.speed_factor),
+                **conditions.mass_overrides(scenario, nuisance.mass_factor), "simulation.duration_s": duration_s}
+        return scenario.with_overrides(over, "synth")
     over = {"consist.speed_mph": scenario.consist.speed_mph * nuisance.speed_factor,
             "car.total_mass_lbm": scenario.car.total_mass_lbm * nuisance.mass_factor[0],
             "simulation.duration_s": duration_s}
@@ -124,7 +131,9 @@ def synthesize(scenario, effect_name, params, seed, duration_s=0.45, label="test
     from drake_railcrash.results.directory import channels_of, iso_info
     from drake_railcrash.pipeline import run
     rng = _rng(seed, f"{label}:{effect_name}")
-    nz = draw_nuisance(rng, scenario.consist.cars, seed)
+    collision = scenario.collision.enabled
+    cars = min(test_conditions(scenario)["cars"], 9)
+    nz = draw_nuisance(rng, cars, seed)
     changes = {effect_name: params} if effect_name and effect_name != "none" else {}
     sc, extra = fx.apply(true_scenario(scenario, nz, duration_s), changes, "synth")
     res, _ = run(sc, hooks=extra)
@@ -133,8 +142,8 @@ def synthesize(scenario, effect_name, params, seed, duration_s=0.45, label="test
     n = int(math.floor((PRE_IMPACT_S + duration_s - 0.005) / dt))
     t = -PRE_IMPACT_S + dt * np.arange(n)
     out = []
-    for car in range(1, scenario.consist.cars + 1):
-        for key in CHANNEL_KEYS:
+    for car in range(1, cars + 1):
+        for key in COLLISION_CHANNEL_KEYS if collision else CHANNEL_KEYS:
             code = f"{car}0VEHC{key}0"
             ch = sim[code]
             x = ch.values.copy()
@@ -151,10 +160,11 @@ def synthesize(scenario, effect_name, params, seed, duration_s=0.45, label="test
     info = iso_info(res)
     cond = test_conditions(scenario)
     info.update(title=f"synthetic test ({label})", laboratory="drake_railcrash synth",
-                test_type="rail car wall impact (synthetic)", impact_speed=float(cond["speeds_mps"][0]),
+                test_type="rail vehicle collision (synthetic)" if collision else "rail car wall impact (synthetic)",
+                impact_speed=float(cond["speeds_mps"][0]),
                 masses=[float(m) for m in cond["masses_kg"]])
     answer = {"effect": effect_name or "none", "parameters": params or {}, "seed": int(seed),
-              "scenario": scenario.name, "speed_mph": scenario.consist.speed_mph, "nuisance": nz.to_dict()}
+              "scenario": scenario.name, "speed_mph": scenario.collision.moving_speed_mph if collision else scenario.consist.speed_mph, "nuisance": nz.to_dict()}
     return out, info, answer
 
 

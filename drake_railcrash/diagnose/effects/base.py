@@ -108,4 +108,13 @@ class Effect:
 
 
 def multi_car(scenario):
+    """A consist with coupled cars: the wall model's, or either consist of a collision (coupled joints)."""
+    if scenario.collision.enabled:
+        c = scenario.collision
+        return max(len(c.moving), len(c.standing)) > 1
     return scenario.consist.cars > 1
+
+
+def wall_model(scenario):
+    """The thesis's wall model (an effect that changes its elements; the collision model has none of them)."""
+    return not scenario.collision.enabled

@@ -8,7 +8,7 @@ Null (None): the rigid body (scenario.flexibility.enabled false).
 """
 from __future__ import annotations
 
-from drake_railcrash.diagnose.effects.base import Effect, Parameter
+from drake_railcrash.diagnose.effects.base import Effect, Parameter, wall_model
 
 
 def _overrides(p, sc):
@@ -31,4 +31,5 @@ EFFECT = Effect(
     thesis="5.3, 7.2: elastic car body",
     grid=((0.1, 0.3, 0.5, 0.7, 0.9), (0.25, 0.65), (0.25, 0.5, 0.75)),
     shared=lambda p, sc: {"mode_frequency_hz": p["frequency_hz"], "damping_ratio": p["damping_ratio"]},
+    applies=wall_model,
 )

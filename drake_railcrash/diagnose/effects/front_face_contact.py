@@ -3,7 +3,7 @@ the middle of the end face, meets the wall once the coupler has pushed back by i
 the crush springs (thesis 4.2, 5.3, 7.2: in the tests the cars pitched down while the coupler was in contact and up
 once the face met the wall; the lead end rose 6 in, about 1 in in the model, whose only contact is at the coupler).
 Null (None): the coupler sphere alone, welded to the end plate."""
-from drake_railcrash.diagnose.effects.base import Effect, Parameter
+from drake_railcrash.diagnose.effects.base import Effect, Parameter, wall_model
 
 
 def _overrides(p, sc):
@@ -21,4 +21,5 @@ EFFECT = Effect(
     changes="front_face.enabled, front_face.pushback_force_lbf",
     thesis="4.2, 5.3, 7.2: the contact point moves from the coupler to the front face",
     shared=lambda p, sc: {"pushback_force_lbf": p["pushback_force_lbf"]},
+    applies=wall_model,
 )

@@ -4,7 +4,7 @@ the model fails below 20 mph; a rate-sensitive structure would make the static c
 Both the coefficient c and the exponent p are fitted: p = 1 is a linear (viscous) rate law, p of 0.1 to 0.3 the
 Cowper-Symonds form of steels, (rate / D)^(1/q) with q of 3 to 10, so the family holds either form of the rate law
 and the increase at a given rate (the shared form) does not depend on which one the structure follows."""
-from drake_railcrash.diagnose.effects.base import Effect, Parameter
+from drake_railcrash.diagnose.effects.base import Effect, Parameter, wall_model
 
 
 def _increase_at_30ftps(p, sc):
@@ -23,4 +23,5 @@ EFFECT = Effect(
     thesis="5.3, 7.2: crush force rate sensitivity",
     grid=((0.1, 0.25, 0.45, 0.7), (0.0, 0.35, 0.7)),
     shared=_increase_at_30ftps,
+    applies=wall_model,
 )

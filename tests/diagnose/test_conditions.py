@@ -1,0 +1,63 @@
+"""The test conditions a diagnosis scales (diagnose/conditions.py): for a collision every vehicle type's mass, every
+end type's crush scale and the moving consist's speed; for the wall model exactly the keys and draws it had before
+collisions were accepted (the nuisance fit and the validation Monte Carlo re-implemented here from their stated
+forms)."""
+import numpy as np
+import pytest
+
+from drake_railcrash.config.scenario import load_scenario
+from drake_railcrash.diagnose import conditions
+from drake_railcrash.diagnose.attribution import nuisance_scenario
+from drake_railcrash.diagnose.signals import DiagnoseOptions
+from drake_railcrash.diagnose.validation import input_samples
+
+
+def test_a_collision_scales_every_vehicle_type_end_type_and_the_moving_speed():
+    sc = load_scenario("train-to-train-2006-cem")
+    assert conditions.mass_sections(sc) == ["cab_car", "coach", "locomotive", "freight_car"]
+    ends = {getattr(sc, r).front_end for r in conditions.mass_sections(sc)} | \
+        {getattr(sc, r).rear_end for r in conditions.mass_sections(sc)}
+    assert {k.split(".")[0] for k in conditions.crush_keys(sc)} == ends
+    assert "cem_end.crush_scale" in conditions.crush_keys(sc)
+    n = nuisance_scenario(sc, {"speed_scale": 1.02, "mass_scale": 0.97})
+    assert n.collision.moving_speed_mph == pytest.approx(31.0 * 1.02)
+    assert n.collision.standing_speed_mph == 0.0
+    for role in conditions.mass_sections(sc):
+        assert getattr(n, role).total_mass_lbm == pytest.approx(0.97 * getattr(sc, role).total_mass_lbm)
+    wall = load_scenario("cem-single-car")              # a collision into the wall: the wall is no vehicle
+    assert conditions.mass_sections(wall) == ["cab_car"]
+
+
+def test_a_collisions_monte_carlo_draws_each_condition_within_three_sigma():
+    sc = load_scenario("train-to-train-2006-cem")
+    opts = DiagnoseOptions(mc_samples=40, speed_sd=0.01, mass_sd=0.02, crush_sd=0.05)
+    draws = input_samples(sc, opts)
+    speed = np.array([d.collision.moving_speed_mph for d in draws]) / 31.0 - 1.0
+    coach = np.array([d.coach.total_mass_lbm for d in draws]) / sc.coach.total_mass_lbm - 1.0
+    cem = np.array([d.cem_end.crush_scale for d in draws]) - 1.0
+    for x, sd in ((speed, 0.01), (coach, 0.02), (cem, 0.05)):
+        assert np.all(np.abs(x) <= 3 * sd + 1e-12) and x.std() > 0.5 * sd
+    assert np.corrcoef(coach, cem)[0, 1] ** 2 < 0.25      # drawn apart, not one factor
+
+
+@pytest.mark.parametrize("name", ["single-car", "two-car"])
+def test_the_wall_models_nuisance_and_monte_carlo_are_unchanged(name):
+    sc = load_scenario(name)
+    n = nuisance_scenario(sc, {"speed_scale": 1.03, "mass_scale": 0.98})
+    assert n.consist.speed_mph == pytest.approx(1.03 * sc.consist.speed_mph)
+    assert n.car.total_mass_lbm == pytest.approx(0.98 * sc.car.total_mass_lbm)
+    if sc.consist.cars > 1:
+        assert n.trailing_car.total_mass_lbm == pytest.approx(0.98 * sc.trailing_car.total_mass_lbm)
+    if sc.consist.trailing_speed_mph >= 0:
+        assert n.consist.trailing_speed_mph == pytest.approx(1.03 * sc.consist.trailing_speed_mph)
+    opts = DiagnoseOptions(mc_samples=5, speed_sd=0.01, mass_sd=0.02, crush_sd=0.05)
+    rng = np.random.default_rng(opts.mc_seed)
+    for d in input_samples(sc, opts):
+        z = np.clip(rng.standard_normal(6), -3.0, 3.0)
+        assert d.consist.speed_mph == pytest.approx(sc.consist.speed_mph * (1 + 0.01 * z[0]), rel=1e-12)
+        assert d.car.total_mass_lbm == pytest.approx(sc.car.total_mass_lbm * (1 + 0.02 * z[1]), rel=1e-12)
+        if sc.consist.cars > 1:
+            assert d.trailing_car.total_mass_lbm == pytest.approx(sc.trailing_car.total_mass_lbm * (1 + 0.02 * z[2]),
+                                                                  rel=1e-12)
+        for i, k in enumerate(("draft_sill_scale", "side_sill_scale", "roof_sill_scale")):
+            assert getattr(d.crush, k) == pytest.approx(getattr(sc.crush, k) * (1 + 0.05 * z[3 + i]), rel=1e-12)
