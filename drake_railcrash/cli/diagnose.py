@@ -126,6 +126,10 @@ def cmd_diagnose(args):
     if hsc.collision.enabled != sc.collision.enabled:
         raise InputError(hsc.source, "collision.enabled", "the held-out scenario must be of the test scenario's kind "
                          f"({'a collision' if sc.collision.enabled else 'the wall model'})")
+    from drake_railcrash.diagnose import effects as fx
+    if args.effects and not any(fx.get(e, "--effects").applies(sc) for e in args.effects):
+        raise InputError("--effects", ", ".join(args.effects), f"none applies to the scenario {sc.source} "
+                         f"(applicable: {', '.join(e.name for e in fx.select(None) if e.applies(sc))})")
     test = _read(args.test, sc)
     hold = _read(args.holdout, hsc) if args.holdout else None
     if args.holdout_scenario and not args.holdout:

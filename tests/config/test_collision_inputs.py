@@ -73,12 +73,15 @@ def test_cli_cars_flag_on_a_collision_is_refused_by_name(tmp_path, capsys):
     assert not (tmp_path / "out").exists()
 
 
-def test_diagnose_refuses_a_collision_scenario_by_name(tmp_path, capsys):
+def test_diagnose_on_a_collision_refuses_a_wall_only_candidate_by_name(tmp_path, capsys):
+    """A collision scenario is diagnosed (tests/diagnose/test_collision_diagnosis.py) with the effects that act on
+    it; naming only effects of the wall model is an input error that lists those that apply, and writes nothing."""
     p = _write(tmp_path, "moving_speed_mph = 10.0")
     test = tmp_path / "test.csv"
     test.write_text("time,10VEHCCG0000ACXP\ns,g\n0.0,0.0\n")
-    rc = main(["diagnose", str(test), "--scenario", str(p), "--out", str(tmp_path / "diag")])
+    rc = main(["diagnose", str(test), "--scenario", str(p), "--out", str(tmp_path / "diag"), "--effects",
+               "front_face_contact", "wall_friction"])
     err = capsys.readouterr().err
     assert rc == 2
-    assert str(p) in err and "collision.enabled" in err and "compare" in err
+    assert "--effects" in err and "front_face_contact" in err and str(p) in err and "lateral_offset" in err
     assert not (tmp_path / "diag").exists()

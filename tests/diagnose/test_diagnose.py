@@ -95,9 +95,12 @@ def test_published_tests_file_loads():
 def test_cli_errors_name_file_and_field(tmp_path, capsys):
     assert main(["diagnose", str(tmp_path / "missing"), "--scenario", "single-car", "--serial"]) == 2
     assert "missing" in capsys.readouterr().err
-    assert main(["synth", "--scenario", "single-car", "--effect", "coupler_slack", "--set",
+    assert main(["synth", "--scenario", "two-car", "--effect", "coupler_slack", "--set",
                  "coupler_slack.slack_in=99", "--out", str(tmp_path)]) == 2
     assert "coupler_slack.slack_in" in capsys.readouterr().err
+    assert main(["synth", "--scenario", "single-car", "--effect", "coupler_slack", "--set",
+                 "coupler_slack.slack_in=2", "--out", str(tmp_path)]) == 2     # one car: no coupler to slacken
+    assert "does not apply" in capsys.readouterr().err
     bad = tmp_path / "q.toml"
     bad.write_text("[quantities]\nmax_crush_ft = { value = 5.0 }\n")
     assert main(["diagnose", str(bad), "--scenario", "single-car", "--serial"]) == 2
