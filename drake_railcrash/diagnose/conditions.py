@@ -28,6 +28,11 @@ def crush_keys(scenario):
     return ["crush.draft_sill_scale", "crush.side_sill_scale", "crush.roof_sill_scale"]
 
 
+def impact_speed_mph(scenario):
+    """The stated speed of the impacting car (a collision: the moving consist's)."""
+    return scenario.collision.moving_speed_mph if scenario.collision.enabled else scenario.consist.speed_mph
+
+
 def _get(scenario, key):
     section, name = key.split(".")
     return getattr(getattr(scenario, section), name)

@@ -76,8 +76,7 @@ def phases(target, scenario):
     if a is None:
         return [("whole record", 0.0, float(t[-1]))]
     dt = float(t[1] - t[0])
-    from drake_railcrash.config.parameters import test_conditions
-    v0 = test_conditions(scenario)["speeds_mps"][0]
+    v0 = conditions.impact_speed_mph(scenario) * u.MPH
     v = v0 + np.concatenate([[0.0], np.cumsum(0.5 * (a[1:] + a[:-1]) * dt)])
     x = np.concatenate([[0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * dt)])
     return [(w.label, w.t1, w.t2) for w in crash_phases(t, a, v, x, float(t[-1]))]

@@ -25,6 +25,9 @@ class _Scenario:
     class consist:
         speed_mph = 15.0
 
+    class collision:
+        enabled = False
+
 
 def _signals():
     t = np.arange(301) / RATE
