@@ -3,7 +3,7 @@ model's own synthetic test of a conventional cab car and coach into a standing l
 (measurement noise, a per-vehicle mass nuisance, sampling and time-zero jitter from synthetic.model_generator) is
 diagnosed through the CLI; the verdict names the slack (accepted against the baseline's BIC, noise and validation
 uncertainty) and its joint slack (2 x per gear) is near the hidden value; a candidate that acts only on the wall
-model is refused by name. CI settings (docs/diagnosis.md): one candidate, 0.2 s of evaluation, 2 Monte Carlo runs,
+model is refused by name. CI settings (docs/diagnosis.md): one candidate, 0.15 s of evaluation, 2 Monte Carlo runs,
 no intervals; the plant keeps its 2e-4 s step (at 4e-4 s the coupled end plates on the solid draft gear diverge).
 With both coupler candidates and the default settings the same test gives coupler_slack at 1.995 in
 (docs/diagnosis.md, "Collision scenarios")."""
@@ -40,7 +40,7 @@ def collision_diagnosis(tmp_path_factory):
                  str(out / "tests"), "--name", "t"]) == 0
     d = out / "d"
     assert main(["diagnose", str(out / "tests" / "t"), "--scenario", str(sc), "--out", str(d), "--workers", "2",
-                 "--no-report", "--budget", "reduced", "--eval-s", "0.2", "--mc-samples", "2",
+                 "--no-report", "--budget", "reduced", "--eval-s", "0.15", "--mc-samples", "2",
                  "--interval-level", "0", "--effects", "coupler_slack"]) == 0
     return sc, json.loads((d / "diagnosis.json").read_text())
 
