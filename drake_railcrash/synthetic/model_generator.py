@@ -164,7 +164,8 @@ def synthesize(scenario, effect_name, params, seed, duration_s=0.45, label="test
                 impact_speed=float(cond["speeds_mps"][0]),
                 masses=[float(m) for m in cond["masses_kg"]])
     answer = {"effect": effect_name or "none", "parameters": params or {}, "seed": int(seed),
-              "scenario": scenario.name, "speed_mph": scenario.collision.moving_speed_mph if collision else scenario.consist.speed_mph, "nuisance": nz.to_dict()}
+              "scenario": scenario.name, "nuisance": nz.to_dict(),
+              "speed_mph": scenario.collision.moving_speed_mph if collision else scenario.consist.speed_mph}
     return out, info, answer
 
 
