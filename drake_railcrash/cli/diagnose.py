@@ -127,9 +127,7 @@ def cmd_diagnose(args):
         raise InputError(hsc.source, "collision.enabled", "the held-out scenario must be of the test scenario's kind "
                          f"({'a collision' if sc.collision.enabled else 'the wall model'})")
     from drake_railcrash.diagnose import effects as fx
-    if args.effects and not any(fx.get(e, "--effects").applies(sc) for e in args.effects):
-        raise InputError("--effects", ", ".join(args.effects), f"none applies to the scenario {sc.source} "
-                         f"(applicable: {', '.join(e.name for e in fx.select(None) if e.applies(sc))})")
+    fx.applicable(args.effects, sc)
     test = _read(args.test, sc)
     hold = _read(args.holdout, hsc) if args.holdout else None
     if args.holdout_scenario and not args.holdout:
@@ -199,10 +197,7 @@ def cmd_synth(args):
     sets = fx.parse_sets(args.set)
     name = args.effect
     if name != "none":
-        eff = fx.get(name, "--effect")
-        if not eff.applies(sc):
-            raise InputError("--effect", name, f"does not apply to the scenario {sc.source} (applicable: "
-                             f"{', '.join(e.name for e in fx.select(None) if e.applies(sc))})")
+        eff = fx.applicable([name], sc, "--effect")[0]
         for other in sets:
             if other != name:
                 raise InputError("--set", other, f"--set names effect {other}, but --effect is {name}")

@@ -84,7 +84,6 @@ from scipy.stats import chi2
 from drake_railcrash.diagnose import conditions
 from drake_railcrash.diagnose import effects as fx
 from drake_railcrash.diagnose import intervals as iv
-from drake_railcrash.errors import InputError
 from drake_railcrash.units import FT
 
 from drake_railcrash.diagnose.signals import (DiagnoseOptions, process_data, simulate_processed)
@@ -652,10 +651,7 @@ def diagnose(test, scenario, effect_names=None, options: DiagnoseOptions | None 
     ex = Executor(client)
     target = make_target(test, scenario, opts, stations)
     codes = target_codes(target)
-    effs = [e for e in fx.select(effect_names) if e.applies(scenario)]
-    if effect_names and not effs:
-        raise InputError("--effects", ", ".join(effect_names), f"none applies to the scenario {scenario.source} "
-                         f"(applicable: {', '.join(e.name for e in fx.select(None) if e.applies(scenario))})")
+    effs = fx.applicable(effect_names, scenario)
     S_nom = target.energies(target.simulate(scenario, {}, opts))
     say("baseline: fitting the measurement nuisance")
     base_fit = ex.map(fit_nuisance, [(scenario, target, opts, None, S_nom)])[0]

@@ -38,6 +38,17 @@ def select(names=None, source="--effects"):
     return [get(n, source) for n in names]
 
 
+def applicable(names, scenario, source="--effects"):
+    """The effects among `names` (all when empty) that act on the scenario's model (Effect.applies); InputError
+    naming `source` when names are given and none of them does."""
+    effs = [e for e in select(names, source) if e.applies(scenario)]
+    if names and not effs:
+        verb = "does not apply" if len(names) == 1 else "none applies"
+        raise InputError(source, ", ".join(names), f"{verb} to the scenario {scenario.source} (applicable: "
+                         f"{', '.join(e.name for e in registry().values() if e.applies(scenario))})")
+    return effs
+
+
 def apply(scenario, changes, source="--set"):
     """The scenario with effects applied: changes = {effect name: {parameter key: value}}. Returns
     (scenario, hooks): the model hooks (model.builder.ModelHook) the effects add, for pipeline.run."""

@@ -217,8 +217,7 @@ class Couplers(SteppedForceLaw):
             if shears:
                 return 0.0, 1.0
             u -= 0.5 * du_left
-            f = k * min(u - slack, travel) + k_solid * max(u - slack - travel, 0.0) if curve is None else \
-                curve(u - slack)
+            f = draft_gear(u, 0.0, slack, k, travel, k_solid, 0.0, 0.0, curve)
         return f, 0.0
 
     def compute(self, x):
