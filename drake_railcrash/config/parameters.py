@@ -335,12 +335,13 @@ class FlexibilityParams:
     frequency: float         # Hz
     damping_ratio: float
     front_fraction: float
+    segments: int
 
     @classmethod
     def from_scenario(cls, sc):
         f = sc.flexibility
         return cls(enabled=f.enabled, frequency=f.frequency_hz, damping_ratio=f.damping_ratio,
-                   front_fraction=f.front_fraction)
+                   front_fraction=f.front_fraction, segments=f.segments)
 
 
 @dataclass(frozen=True)

@@ -237,7 +237,10 @@ class Flexibility:
     enabled: bool = f(False)
     frequency_hz: float = f(20.0, lo=1.0, hi=200.0)
     damping_ratio: float = f(0.05, lo=0.0, hi=2.0)
-    front_fraction: float = f(0.3, lo=0.05, hi=0.95)
+    front_fraction: float = f(0.3, lo=0.05, hi=0.95, doc="the front segment's share of the body mass (with 3 "
+                              "segments the rear one's too, at most 0.45)")
+    segments: int = f(3, choices=(2, 3), doc="2: the first axial mode only (ends in antiphase); 3: a middle "
+                      "segment as well (the second mode, mid-body against the ends); model/flexibility.py")
 
 
 # ---- car-to-car and train-to-train collisions (model/collision.py; docs/collisions.md) -------------------------
@@ -524,6 +527,11 @@ class Scenario:
             raise InputError(src, "simulation.time_step_s", "must be > 0 with the discrete integrator")
         if 0 < self.simulation.log_period_s < self.simulation.time_step_s * (1 - 1e-9):
             raise InputError(src, "simulation.log_period_s", "must be >= simulation.time_step_s")
+        fl = self.flexibility
+        if fl.segments == 3 and fl.front_fraction > 0.45:
+            raise InputError(src, "flexibility.front_fraction",
+                             f"{fl.front_fraction}: with 3 segments each end segment takes it, so at most 0.45 "
+                             "(the middle segment keeps 10% of the body)")
         self.curve_files()
         for section in ("car", "trailing_car"):
             self.model_file(section)

@@ -15,7 +15,8 @@ its residual energy above the noise floor as a fraction of the test's energy, ma
 of the test the mean over channels; shrinkage = 1 - gap_after / gap_before.
 
 Fit (per candidate, in parallel on Dask): a coarse grid in the parameters' fit coordinates (simulations cached on
-disk by scenario), then a bounded Gauss-Newton least-squares refinement (scipy least_squares, trust-region
+disk by scenario; an effect may add points read from the gap itself, `Effect.data_grid`: the flexibility's at the
+gap's ringing frequency, whose likelihood basin is narrower than any affordable grid's spacing), then a bounded Gauss-Newton least-squares refinement (scipy least_squares, trust-region
 reflective) from the best grid point on the residual vector weighted per channel by 1 / sqrt(S_c / n_c) at that
 point (so that its sum of squares approximates the Gaussian log-likelihood with an unknown variance per channel).
 Finite-difference steps: `diff_step` of an effect's fit range, `nuisance_diff_step` (0.05: 0.3% of speed or
@@ -674,6 +675,10 @@ def diagnose(test, scenario, effect_names=None, options: DiagnoseOptions | None 
         val = _validation(val_sc, target, opts, ex)
         target.U = {c: v["total"] for c, v in val.energy().items()}
     jobs = [(grid_sc, e.name, u, target, opts) for e in effs for u in e.grid_points()]
+    if target.p is not None and any(e.data_grid is not None for e in effs):
+        y0 = target.simulate(grid_sc, {}, opts).y
+        dt = float(target.p.t[1] - target.p.t[0])
+        jobs += [(grid_sc, e.name, u, target, opts) for e in effs for u in e.gap_points(target.p.y, y0, dt)]
     say(f"coarse grids: {len(jobs)} simulations over {len(effs)} candidates")
     grid = ex.map(grid_task, jobs)
     t_grid = time.perf_counter() - t_start

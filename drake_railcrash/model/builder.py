@@ -62,6 +62,11 @@ class BuildParts:
     cars: list = field(default_factory=list)
     inertias: list = field(default_factory=list)
     systems: dict = field(default_factory=dict)
+    frames: dict = field(default_factory=dict)
+
+    def frame(self, name, instance):
+        """The model frame `name` of `instance`, or the frame a hook put in its place (e.g. on another body)."""
+        return self.frames.get((instance, name)) or self.plant.GetFrameByName(name, instance)
 
 
 @dataclass
@@ -125,12 +130,12 @@ class ConsistBuilder:
         plant, b = p.plant, p.builder
         own = {"crush": (CrushSprings(plant, p.instances[0], prm.crush, prm.simulation.time_step), "crush_springs")}
         trucks, contacts = carlib.truck_elements(plant, p.cars,
-                                                 prm.suspension.centre_pin_height - SDF_PIN_HEIGHT_FT * u.FT)
+                                                 prm.suspension.centre_pin_height - SDF_PIN_HEIGHT_FT * u.FT, p.frame)
         own["suspension"] = (SecondarySuspension(plant, trucks, prm.suspension), "secondary_suspension")
         own["wheel_rail"] = (WheelRail(plant, contacts, prm.wheel_rail), "wheel_rail")
         if len(p.cars) > 1:
-            joints = [(plant.GetFrameByName("coupler_pivot_rear", a.instance),
-                       plant.GetFrameByName("coupler_pivot_front", c.instance)) for a, c in zip(p.cars, p.cars[1:])]
+            joints = [(p.frame("coupler_pivot_rear", a.instance), p.frame("coupler_pivot_front", c.instance))
+                      for a, c in zip(p.cars, p.cars[1:])]
             own["coupler"] = (Couplers(plant, joints, prm.coupler), "couplers")
             if prm.end_contact.enabled:
                 own["end_contact"] = (self._end_contacts(), "end_contacts")
@@ -237,7 +242,7 @@ class ConsistBuilder:
         them through it) at the underframe and the roof line, the faces `end_contact.gap_ft` apart at rest."""
         p, ec = self.parts, self.params.end_contact
         plant = p.plant
-        faces = [(plant.GetFrameByName("rear_face", a.instance), plant.GetFrameByName("front_face", c.instance))
+        faces = [(p.frame("rear_face", a.instance), p.frame("front_face", c.instance))
                  for a, c in zip(p.cars, p.cars[1:])]
         z_floor, z_roof = (FLOOR_HEIGHT_FT - FACE_FRAME_HEIGHT_FT) * u.FT, (ROOF_HEIGHT_FT - FACE_FRAME_HEIGHT_FT) * u.FT
         points = [(y, z) for y in np.linspace(-ec.half_width, ec.half_width, 5) for z in (z_floor, z_roof)]

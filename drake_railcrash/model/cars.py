@@ -215,19 +215,21 @@ def coupled_end_gap(plant, lead, trail, pin_length):
         (x_of(trail, "front_face") - x_of(trail, "coupler_pivot_front"))
 
 
-def vehicle_trucks(plant, inst, prefix, pin_dz=0.0, reversed=False):
+def vehicle_trucks(plant, inst, prefix, pin_dz=0.0, reversed=False, frame=None):
     """One vehicle's trucks for the suspension (name, frames, pin_dz) and its wheel/rail contacts (name, wheel frame,
     rail y), named PREFIX_TRUCK[_AXLE_SIDE]; pin_dz (m): the centre pins' height above the models' pin frames;
-    reversed: the vehicle faces backwards, so its left wheels run on the right rail."""
+    reversed: the vehicle faces backwards, so its left wheels run on the right rail; frame(name, instance): the
+    frame lookup (default plant.GetFrameByName; model.builder.BuildParts.frame, for a hook's replacements)."""
+    lookup = frame or plant.GetFrameByName
     trucks, contacts = [], []
     for t in TRUCKS:
         name = f"{prefix}_{t}"
         trucks.append(dict(
             name=name,
-            body_frames=[plant.GetFrameByName(f"{t}_susp_{s}_body", inst) for s in ("left", "right")],
-            truck_frames=[plant.GetFrameByName(f"{t}_susp_{s}_truck", inst) for s in ("left", "right")],
-            pin_body=plant.GetFrameByName(f"{t}_pin_body", inst),
-            pin_truck=plant.GetFrameByName(f"{t}_pin_truck", inst), pin_dz=pin_dz))
+            body_frames=[lookup(f"{t}_susp_{s}_body", inst) for s in ("left", "right")],
+            truck_frames=[lookup(f"{t}_susp_{s}_truck", inst) for s in ("left", "right")],
+            pin_body=lookup(f"{t}_pin_body", inst),
+            pin_truck=lookup(f"{t}_pin_truck", inst), pin_dz=pin_dz))
         for axle in ("lead", "trail"):
             for side, y in (("left", RAIL_HALF_GAUGE), ("right", -RAIL_HALF_GAUGE)):
                 contacts.append((f"{name}_{axle}_{side}", plant.GetFrameByName(f"{t}_wheel_{axle}_{side}", inst),
@@ -235,11 +237,11 @@ def vehicle_trucks(plant, inst, prefix, pin_dz=0.0, reversed=False):
     return trucks, contacts
 
 
-def truck_elements(plant, cars, pin_dz=0.0):
+def truck_elements(plant, cars, pin_dz=0.0, frame=None):
     """The suspension's trucks and the wheel/rail contacts of every car (`vehicle_trucks`, named carN_TRUCK)."""
     trucks, contacts = [], []
     for car in cars:
-        t, c = vehicle_trucks(plant, car.instance, f"car{car.position}", pin_dz)
+        t, c = vehicle_trucks(plant, car.instance, f"car{car.position}", pin_dz, frame=frame)
         trucks += t
         contacts += c
     return trucks, contacts

@@ -6,9 +6,9 @@ import numpy as np
 
 from drake_railcrash.io.channels import Channel, TestData, channel_code, coupler_code, crush_code, to_iso_sign, \
     wall_force_code
+from drake_railcrash.model.flexibility import axial_motion, body_segments
 from drake_railcrash.model.kinematics import rotations
 from drake_railcrash.processing.cfc import cfc_filter
-from drake_railcrash.results.process import FRONT_END_X
 
 
 def channels_of(res):
@@ -54,26 +54,14 @@ def channels_of(res):
     return out
 
 
-def segment_boundary_x(model, car):
-    """Station (m from the car body CG, + forward) dividing a flexible body's front segment from its rear one
-    (model.flexibility): the front segment moves the mass m1 = front_fraction x body + trucks + couplers, the rear
-    one the rest, and a station belongs to the segment whose share of the body's length, taken as uniformly
-    loaded, contains it: x_b = L (1/2 - m1 / M), L the body's length (thesis 5.3: the two masses of the axial
-    mode). None for a rigid body."""
-    prm = model.params
-    if not prm.flexibility.enabled:
-        return None
-    c = prm.masses_of(car.position)
-    m1 = prm.flexibility.front_fraction * car.body_mass + 2 * c.truck + c.front_coupler + c.rear_coupler
-    m2 = (1 - prm.flexibility.front_fraction) * car.body_mass
-    return 2 * FRONT_END_X * (0.5 - m1 / (m1 + m2))
-
-
 def station_acceleration(res, position, x_m):
     """Acceleration (n, 3), m/s^2, car body frame (x forward, y left, z up), at the point x_m forward of car
-    `position`'s CG on the body's axis: v_P = v + omega x R r differentiated (a rigid body: a + alpha x r +
-    omega x (omega x r)); a station behind a flexible body's segment boundary (segment_boundary_x) moves with
-    the rear segment, v_P + R x_hat dq/dt + omega x R x_hat q. A collision run's vehicles:
+    `position`'s CG on the body's axis: v_P = v + omega x R r differentiated (a rigid body: a + alpha x r + omega x
+    (omega x r)); on a flexible body (model.flexibility.body_segments) the segments are the nodes of a lumped bar at
+    their centres of mass, and a point moves axially by the linear shape functions between neighbouring nodes, v_P +
+    R x_hat du/dt + omega x R x_hat u with u = sum_i N_i(x) u_i (u_i each segment's joint coordinate, 0 for the
+    front one; a point ahead of the front node moves with the front segment, one behind the rear node with the
+    rear). A collision run's vehicles:
     results.collision.collision_station_acceleration."""
     if getattr(res, "kind", "wall") == "collision":
         from drake_railcrash.results.collision import collision_station_acceleration
@@ -88,14 +76,11 @@ def station_acceleration(res, position, x_m):
     R = rotations(X[qs:qs + 4].T)
     w, v = X[vs:vs + 3].T, X[vs + 3:vs + 6].T
     r = np.array([x_m, 0.0, 0.0])
-    xb = segment_boundary_x(m, car)
-    if xb is not None and x_m < xb and plant.HasJointNamed("car_body_flex", car.instance):
-        j = plant.GetJointByName("car_body_flex", car.instance)
-        q, qd = X[j.position_start()], X[nq + j.velocity_start()]
-        arm = np.einsum("nij,j->ni", R, r) + R[:, :, 0] * q[:, None]
-        vp = v + np.cross(w, arm) + R[:, :, 0] * qd[:, None]
-    else:
-        vp = v + np.cross(w, np.einsum("nij,j->ni", R, r))
+    vp = v + np.cross(w, np.einsum("nij,j->ni", R, r))
+    flex = body_segments(plant, m.params, car)
+    if flex is not None:
+        q, qd = axial_motion(flex, X, nq, x_m)
+        vp = vp + np.cross(w, R[:, :, 0] * q[:, None]) + R[:, :, 0] * qd[:, None]
     return np.einsum("nji,nj->ni", R, np.gradient(vp, t, axis=0))
 
 

@@ -1,13 +1,14 @@
 """Turns a run's raw logs into the quantities the field compares (thesis Appendices A, B; Chapters 5, 6).
 
 Everything here is SI; `summary()` converts once to the US customary keys of summary.json. Car body channels are
-taken at the car body's centre of gravity (its link origin): acceleration by differentiating the logged velocity,
-expressed in the car body frame (x forward, y left, z up). Wall force estimate m1 a1 + m2 a2 + ... (Appendix A);
-crush of the impacting car = the lead end's crush, the spring crush plus the coupler's push-back travel (up to its
-protrusion) when the coupler pushes back (the model's measure; the test's was double-integrated CG displacement).
-Vertical rise (front end, CG) is reported during the impact (to the last contact with the wall): after the car
-leaves the wall the model's compression-only suspension (ADAMS IMPACT elements, as in the thesis) lets the body fly
-off its trucks, which the tests did not show; the whole-run maximum is reported beside it.
+taken at the car body's centre of gravity (its link origin; on an elastic body the CG station of its lumped bar,
+model.flexibility.axial_motion, and the rear end on the rear segment): acceleration by differentiating the logged
+velocity, expressed in the car body frame (x forward, y left, z up). Wall force estimate m1 a1 + m2 a2 + ...
+(Appendix A); crush of the impacting car = the lead end's crush, the spring crush plus the coupler's push-back
+travel (up to its protrusion) when the coupler pushes back (the model's measure; the test's was double-integrated CG
+displacement). Vertical rise (front end, CG) is reported during the impact (to the last contact with the wall):
+after the car leaves the wall the model's compression-only suspension (ADAMS IMPACT elements, as in the thesis) lets
+the body fly off its trucks, which the tests did not show; the whole-run maximum is reported beside it.
 
 Energy checks. The primary figure is Chapter 4's (`thesis_energy_check`): "both forces were plotted as a function of
 spring crush at the lead end of the car. These two curves were then integrated ... compared with the total kinetic
@@ -30,12 +31,17 @@ import numpy as np
 
 from drake_railcrash import units as u
 from drake_railcrash.config.curves import unloaded_crush
+from drake_railcrash.model.flexibility import (
+    BODY_HALF_LENGTH,
+    axial_motion,
+    body_segments,
+)
 from drake_railcrash.model.kinematics import rotations
 from drake_railcrash.processing.cfc import cfc_filter
 from drake_railcrash.processing.metrics import work_integral
 from drake_railcrash.sim.energy import energy_balance
 
-FRONT_END_X = 41.95 * u.FT
+FRONT_END_X = BODY_HALF_LENGTH
 FLOOR_Z = 3.725 * u.FT
 
 
@@ -81,14 +87,22 @@ def process(run, energy=None):
         b = car.body
         qs, vs = b.floating_positions_start(), nq + b.floating_velocities_start_in_v()
         R = rotations(X[qs:qs + 4].T)
-        p = X[qs + 4:qs + 7].T
-        v = X[vs + 3:vs + 6].T
-        aw = np.gradient(v, t, axis=0)
-        ab = np.einsum("nji,nj->ni", R, aw)
+        p0 = X[qs + 4:qs + 7].T
+        p, v = p0, X[vs + 3:vs + 6].T
         rf = np.array([FRONT_END_X, 0.0, FLOOR_Z - _cg_height(m, car)])
         rr = np.array([-FRONT_END_X, 0.0, FLOOR_Z - _cg_height(m, car)])
-        fp = p + np.einsum("nij,j->ni", R, rf)
-        rp = p + np.einsum("nij,j->ni", R, rr)
+        fp = p0 + np.einsum("nij,j->ni", R, rf)
+        rp = p0 + np.einsum("nij,j->ni", R, rr)
+        flex = body_segments(plant, m.params, car)
+        if flex is not None:
+            w = X[vs:vs + 3].T
+            x_hat = R[:, :, 0]
+            uc, ucd = axial_motion(flex, X, nq, 0.0)
+            p = p0 + x_hat * uc[:, None]
+            v = v + x_hat * ucd[:, None] + np.cross(w, x_hat * uc[:, None])
+            rp = rp + x_hat * axial_motion(flex, X, nq, -FRONT_END_X)[0][:, None]
+        aw = np.gradient(v, t, axis=0)
+        ab = np.einsum("nji,nj->ni", R, aw)
         cars.append(CarResult(car.position, car.mass, ab, v, p - p[0], fp - fp[0], rp - rp[0], fp, rp))
     crush = run.diagnostics["crush"]
     impact = run.diagnostics["impact"]

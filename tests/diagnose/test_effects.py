@@ -1,15 +1,14 @@
 """Candidate effects (drake_railcrash.diagnose.effects): every effect's null parameters reproduce the baseline bit for bit;
-the elastic car body has the axial mode it was tuned to; declarations are consistent."""
-import math
+declarations are consistent (the elastic car body's axial mode: tests/model/test_flexibility.py)."""
 
 import numpy as np
 import pytest
 
+from drake_railcrash.config.scenario import load_scenario
 from drake_railcrash.diagnose import effects as fx
 from drake_railcrash.errors import InputError
 from drake_railcrash.pipeline import run
 from drake_railcrash.results.summary import summary as run_summary
-from drake_railcrash.config.scenario import load_scenario
 
 pytestmark = pytest.mark.slow
 
@@ -95,35 +94,6 @@ def test_effects_change_what_they_model(changed, baselines):
     assert vertical(changed["front_face_contact"][1]) > vertical(base_s) + 1.0
     assert changed["carbody_flexibility"][1]["peak_force_ma_lbf"] > 1.1 * base_s["peak_force_ma_lbf"]
     assert vertical(changed["wall_friction"][1]) < 0.5 * vertical(base_s)
-
-
-def test_flexible_body_rings_at_its_tuned_frequency():
-    """Free vibration of the two-segment body (the car at rest short of the wall, an initial stretch of the joint) has the
-    tuned frequency and logarithmic decrement: k, c from f, zeta on the two-mass system."""
-    from drake_railcrash.model.builder import make_consist_diagram
-    from drake_railcrash.sim.simulate import initial_context
-    from pydrake.systems.analysis import Simulator
-    f0, z0 = 18.0, 0.03
-    sc = load_scenario("single-car", {"simulation.duration_s": 0.3, "simulation.gap_ft": 1.0, "consist.speed_mph": 0.0,
-                                      "flexibility.enabled": True, "flexibility.frequency_hz": f0,
-                                      "flexibility.damping_ratio": z0})
-    m = make_consist_diagram(sc)
-    ctx = initial_context(m)
-    plant = m.plant
-    pc = plant.GetMyMutableContextFromRoot(ctx)
-    j = plant.GetJointByName("car_body_flex", m.cars[0].instance)
-    j.set_translation(pc, 1e-3)
-    sim = Simulator(m.diagram, ctx)
-    sim.AdvanceTo(0.3)
-    log = m.loggers["state"].FindLog(ctx)
-    t, q = log.sample_times(), log.data()[j.position_start()]
-    up = np.flatnonzero((q[:-1] < 0) & (q[1:] >= 0))
-    tc = t[up] - q[up] * (t[up + 1] - t[up]) / (q[up + 1] - q[up])
-    fd = 1.0 / np.mean(np.diff(tc))
-    assert fd == pytest.approx(f0 * math.sqrt(1 - z0 ** 2), rel=0.02)
-    peaks = [q[a:b].max() for a, b in zip(up[:-1], up[1:])]
-    delta = math.log(peaks[0] / peaks[2]) / 2
-    assert delta / math.sqrt(4 * math.pi ** 2 + delta ** 2) == pytest.approx(z0, rel=0.25)  # the trucks' centre-pin dampers add a little
 
 
 def test_bad_parameters_are_input_errors():

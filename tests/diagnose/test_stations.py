@@ -8,7 +8,11 @@ import pytest
 from drake_railcrash import units as u
 from drake_railcrash.config.collision import CollisionParams
 from drake_railcrash.config.scenario import load_scenario
-from drake_railcrash.diagnose.stations import description_path, read_description, stations_of
+from drake_railcrash.diagnose.stations import (
+    description_path,
+    read_description,
+    stations_of,
+)
 from drake_railcrash.errors import InputError
 
 
@@ -121,25 +125,30 @@ def test_station_acceleration_is_the_rigid_body_point_acceleration():
 
 
 @pytest.mark.slow
-def test_a_station_behind_a_flexible_bodys_boundary_reads_the_rear_segment():
+def test_a_flexible_bodys_stations_move_between_its_segments_by_the_shape_functions():
+    """The three segments are the nodes of a lumped bar at their centres of mass: the whole car's mass is theirs,
+    each node's station reads its segment (the joint's axial acceleration apart from the front's), and a station
+    between two nodes moves linearly between them."""
+    from drake_railcrash.model.flexibility import body_segments
     from drake_railcrash.pipeline import run
-    from drake_railcrash.results.channels import segment_boundary_x, station_acceleration
+    from drake_railcrash.results.channels import station_acceleration
     sc = load_scenario("single-car", {"simulation.duration_s": 0.2, "flexibility.enabled": True,
                                       "flexibility.frequency_hz": 15.0, "flexibility.front_fraction": 0.3})
     res, _ = run(sc)
     m = res.run.model
-    xb = segment_boundary_x(m, m.cars[0])
-    c = m.params.masses_of(1)
-    m1 = 0.3 * m.cars[0].body_mass + 2 * c.truck + c.front_coupler + c.rear_coupler
-    m2 = 0.7 * m.cars[0].body_mass
-    assert xb == pytest.approx(2 * 41.95 * u.FT * (0.5 - m1 / (m1 + m2)), rel=1e-9)
-    assert -29.75 * u.FT < xb < 0
+    car = m.cars[0]
+    seg, joints = body_segments(m.plant, m.params, car)
+    assert sum(seg.masses) == pytest.approx(car.mass, rel=1e-9)
+    L = 41.95 * u.FT
+    assert seg.boundaries == pytest.approx((L * (1 - 2 * 0.3), -L * (1 - 2 * 0.3)), rel=1e-9)
+    x_front, x_mid, x_rear = seg.stations
+    assert -L < x_rear < -29.75 * u.FT < x_mid < 29.75 * u.FT < x_front < L
     plant = m.plant
-    j = plant.GetJointByName("car_body_flex", m.cars[0].instance)
-    qdd = np.gradient(res.run.x[plant.num_positions() + j.velocity_start()], res.run.t)
-    front = station_acceleration(res, 1, 0.0)
-    rear = station_acceleration(res, 1, -29.75 * u.FT)
-    assert np.max(np.abs(front - res.cars[0].a)) == 0.0
-    d = rear[:, 0] - front[:, 0]
-    assert np.max(np.abs(d - qdd)) < 0.05 * np.max(np.abs(qdd))
-    assert np.max(np.abs(qdd)) > 0.1 * np.max(np.abs(front[:, 0]))
+    nq = plant.num_positions()
+    front, mid, rear = (station_acceleration(res, 1, x) for x in seg.stations)
+    for node, j in zip((mid, rear), joints):
+        qdd = np.gradient(res.run.x[nq + j.velocity_start()], res.run.t)
+        assert np.max(np.abs(qdd)) > 0.1 * np.max(np.abs(front[:, 0]))
+        assert np.max(np.abs(node[:, 0] - front[:, 0] - qdd)) < 0.05 * np.max(np.abs(qdd))
+    between = station_acceleration(res, 1, 0.75 * x_mid + 0.25 * x_rear)
+    assert np.max(np.abs(between - (0.75 * mid + 0.25 * rear))) < 1e-6 * np.max(np.abs(front))

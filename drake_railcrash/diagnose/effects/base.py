@@ -48,6 +48,7 @@ class Effect:
     hooks: Callable | None = None
     grid: tuple = ()                   # coarse grid per parameter (fit coordinates in [0, 1]); default below
     shared: Callable | None = None     # (params, scenario) -> the parameters in units any model of it defines
+    data_grid: Callable | None = None  # (test y, baseline y, dt) -> extra grid points read from the gap itself
 
     @property
     def null(self):
@@ -92,6 +93,13 @@ class Effect:
         levels = [tuple(sorted(set(lv) | ({round(p.to_unit(p.null), 12)} if p.null is not None else set())))
                   for lv, p in zip(levels, self.parameters)]
         return [tuple(c) for c in itertools.product(*levels)]
+
+    def gap_points(self, test, baseline, dt):
+        """Grid points read from the gap between the test and the baseline ({channel: samples} each, sample
+        interval dt s; `data_grid`), for parameters a coarse grid cannot place (a resonance's frequency)."""
+        if self.data_grid is None:
+            return []
+        return [tuple(u) for u in self.data_grid(test, baseline, dt)]
 
     def from_unit(self, s):
         return {p.key: p.from_unit(x) for p, x in zip(self.parameters, s)}
