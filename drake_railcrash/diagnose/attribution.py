@@ -40,7 +40,9 @@ test's degrees of freedom (k counts the effect's parameters only).
 
 Rank: BIC = sum_c n_c ln(S_c / n_c) + k ln(sum_c n_c), relative to the baseline (k = 0). Noise-floor test: the
 improvement sum_c (S_c,base - S_c,fit) / sigma_c^2 against chi-square with k degrees of freedom (p = 0.001), i.e.
-whether the parameters remove more than fitting noise could. Validation test (ASME V&V 20, diagnose.validation): the
+whether the parameters remove more than fitting noise could; with u_val, over the channels whose residual energy
+changes by more than U_c (a change within it is not resolved, and a model-form residual far above a tiny noise
+floor would otherwise let it outweigh everything). Validation test (ASME V&V 20, diagnose.validation): the
 baseline's u_val = sqrt(u_num^2 + u_input^2 + u_D^2) gives per channel U_c = n_c mean(u_val^2); a candidate passes if
 in some channel the residual energy it removes exceeds U_c, and its explained shrinkage is the share of the gap it
 removes in the channels where it does (a gap no candidate explains elsewhere does not hide a cause; it is reported
@@ -60,8 +62,11 @@ single-effect model too and replaces that single's fit when its BIC is lower. Th
 the best) becomes the verdict ("a+b") only if it passes every test a single must, and
 beats the best single (the accepted one, else the best by BIC: slack and damping together may each fail alone) by
 the BIC margin, removes beyond it more than u_val in some channel, at least `pair_extra_shrinkage` of what it leaves
-and at least `pair_min_share` (10%) of the baseline gap in the channels it explains: a second cause must explain a
-material share of the gap, as a single one must, not polish a fit that already removed nearly all of it.
+and at least `pair_min_share` (10%) of the baseline gap in the channels it explains, and net over all m channels
+more than the validation uncertainty of their sum (sum_c (S_c,single - S_c,pair) / U_c > sqrt(m)): a second cause
+must explain a material share of the gap, as a single one must, not polish a fit that already removed nearly all
+of it, nor trade a gain in one channel for losses in others (pair_beyond_single; `pair_beyond_single` in
+diagnosis.json).
 
 Nuisance at its bound: a fitted speed or mass scale within 5% of its bound is a warning (the nuisance absorbs a
 gap that may be model-form error); the candidates' grids and refinements then start from the stated conditions,
@@ -186,14 +191,19 @@ class Target:
         return np.concatenate(parts)
 
     def noise_statistic(self, S_base, S_fit):
-        """sum_c (S_base - S_fit) / sigma_c^2: chi-square(k) if the fit only absorbed noise (None: no floor)."""
+        """sum_c (S_base - S_fit) / sigma_c^2: chi-square(k) if the fit only absorbed noise (None: no floor). With
+        u_val (self.U), a channel whose residual energy changes by no more than U_c adds nothing: a change within
+        the validation uncertainty is not resolved (V&V 20), and in a channel whose residual is model-form error
+        thousands of times its noise floor, 1/sigma_c^2 would let such a change outweigh everything else."""
         if self.p is None:
             return float(sum(S_base[c] - S_fit[c] for c in self.codes))
         tot, have = 0.0, False
         for c in self.codes:
             if self.noise[c]:
-                tot += (S_base[c] - S_fit[c]) / (self.noise[c] / self.n_eff[c])
                 have = True
+                if self.U is not None and abs(S_base[c] - S_fit[c]) <= self.U[c]:
+                    continue
+                tot += (S_base[c] - S_fit[c]) / (self.noise[c] / self.n_eff[c])
         return tot if have else None
 
 
@@ -399,6 +409,15 @@ def removal_ratio(target, S_from, S_to):
     return max((S_from[c] - S_to[c]) / max(target.U[c], 1e-300) for c in target.codes)
 
 
+def net_removal(target, S_from, S_to):
+    """sum over channels of the residual energy removed, S_from - S_to, over each channel's U_c (None without
+    u_val): a gain in one channel net of the losses in the others, in units of the validation uncertainty. If
+    the U_c are independent one-sigma uncertainties, this sum's is sqrt(m) for m channels."""
+    if target.U is None:
+        return None
+    return float(sum((S_from[c] - S_to[c]) / max(target.U[c], 1e-300) for c in target.codes))
+
+
 def explained_shrinkage(target, S_from, S_to):
     """The share of the gap removed in the channels a model explains: those where the residual energy it removes
     exceeds the validation uncertainty U_c (every channel without u_val). A cause that removes most of the gap where
@@ -502,6 +521,28 @@ def _accept(c, opts):
             and c.shrinkage_explained >= opts.min_shrinkage and not c.confounded_by)
 
 
+def pair_beyond_single(target, S0, best, pair, opts):
+    """The tests a pair that meets a single's criteria must pass beyond the best single `best` (S0: the
+    baseline's residual energies): BIC better by the margin; beyond the single, more than U_c removed in some
+    channel, at least pair_extra_shrinkage of what the single leaves and pair_min_share of the baseline gap in
+    the channels it explains, and, net over all m channels, more than the validation uncertainty of their sum
+    (net_removal > sqrt(m)): a second effect that trades a gain in one channel against losses in the others is
+    not a second cause. Returns the values and `passes`."""
+    r_extra = removal_ratio(target, best.S, pair.S)
+    net = net_removal(target, best.S, pair.S)
+    extra, chans = explained_shrinkage(target, best.S, pair.S)
+    g0c, gbc, gpc = (target.gap_by_channel(S) for S in (S0, best.S, pair.S))
+    base_x = sum(g0c[c] for c in chans)
+    share = (sum(gbc[c] - gpc[c] for c in chans) / base_x) if base_x > 0 else 0.0
+    net_min = math.sqrt(len(target.codes))
+    passes = (pair.bic < best.bic - opts.bic_margin and extra >= opts.pair_extra_shrinkage
+              and share >= opts.pair_min_share and (r_extra is None or r_extra > 1.0)
+              and (net is None or net > net_min))
+    return {"single": best.name, "bic_gain": best.bic - pair.bic, "extra_shrinkage": extra, "extra_channels": chans,
+            "share_of_baseline_gap": share, "removed_over_u_val": r_extra, "net_removed_over_u_val": net,
+            "net_threshold": net_min, "passes": bool(passes)}
+
+
 @dataclass
 class Diagnosis:
     verdict: str
@@ -519,6 +560,7 @@ class Diagnosis:
     validation: dict | None = None
     warnings: list = field(default_factory=list)
     unexplained: dict | None = None
+    pair_test: dict | None = None
 
     def best(self):
         if self.verdict == "none":
@@ -556,6 +598,7 @@ class Diagnosis:
             "effects": [cand(c) for c in self.effects],
             "pair": cand(self.pair) if self.pair else None,
             "pairs": [cand(c) for c in self.pairs],
+            "pair_beyond_single": self.pair_test,
             "baseline": self.baseline,
             "holdout": self.holdout,
             "comparison": self.comparison,
@@ -768,16 +811,10 @@ def diagnose(test, scenario, effect_names=None, options: DiagnoseOptions | None 
         pair = next((c for c in pairs if not c.confounded_by), pairs[0] if pairs else None)
     accepted = [c for c in cands if _accept(c, opts)]
     verdict = accepted[0].name if accepted else "none"
+    pair_test = None
     if pair is not None and _accept(pair, opts):
-        best = accepted[0] if accepted else cands[0]
-        r_extra = removal_ratio(target, best.S, pair.S)
-        extra, chans = explained_shrinkage(target, best.S, pair.S)
-        g0c, gbc, gpc = (target.gap_by_channel(S) for S in (S0, best.S, pair.S))
-        base_x = sum(g0c[c] for c in chans)
-        share = (sum(gbc[c] - gpc[c] for c in chans) / base_x) if base_x > 0 else 0.0
-        if (pair.bic < best.bic - opts.bic_margin
-                and extra >= opts.pair_extra_shrinkage and share >= opts.pair_min_share
-                and (r_extra is None or r_extra > 1.0)):
+        pair_test = pair_beyond_single(target, S0, accepted[0] if accepted else cands[0], pair, opts)
+        if pair_test["passes"]:
             verdict = pair.name
     warnings = nuisance_warnings(nz0, opts, "baseline")
     warnings += confounding_warnings(cands + ([pair] if pair is not None else []), opts, target)
@@ -786,7 +823,7 @@ def diagnose(test, scenario, effect_names=None, options: DiagnoseOptions | None 
                             "gap_at_stated_conditions": target.gap(S_nom), "S": S0,
                             "within_u_val": ({c: S0[c] <= target.U[c] for c in target.codes}
                                              if target.U is not None else None)},
-                  target=target, scenario=scenario, options=opts,
+                  target=target, scenario=scenario, options=opts, pair_test=pair_test,
                   test_source=str(source) if source else _source_of(test))
     n_probe = 0
     if d.best() is not None:

@@ -47,6 +47,8 @@ def test_slack_and_damping_together_are_named_as_the_pair(pair_diagnosis):
     for key, r in iv.items():
         assert r["lo"] <= d.best().parameters[key] <= r["hi"], (key, r)
     js = d.to_dict()
+    beyond = js["pair_beyond_single"]
+    assert beyond["passes"] and beyond["net_removed_over_u_val"] > beyond["net_threshold"] > 1
     assert [p["accepted"] for p in js["pairs"]].count(True) == 1
     assert not any(e["accepted"] for e in js["effects"])
 
