@@ -8,7 +8,12 @@ import numpy as np
 import pytest
 from scipy.stats import chi2
 
-from drake_railcrash.diagnose.attribution import Candidate, Target, net_removal, pair_beyond_single
+from drake_railcrash.diagnose.attribution import (
+    Candidate,
+    Target,
+    net_removal,
+    pair_beyond_single,
+)
 from drake_railcrash.diagnose.signals import DiagnoseOptions, ProcessedSignals
 
 RATE = 1000.0
