@@ -159,6 +159,18 @@ def html_report(d, overlay_png=None):
                   "accepted"], rows, left=3),
              "<h2>Where the gap lies, and what the verdict fixes</h2>" + table(
                  ["channel", "gap before", "gap after"], fixes)]
+    pt = d.pair_test
+    if pt:
+        net = "-" if pt["net_removed_over_u_val"] is None else f"{pt['net_removed_over_u_val']:.3g}"
+        rem = "-" if pt["removed_over_u_val"] is None else f"{pt['removed_over_u_val']:.3g}"
+        parts.append(f"<p>The best pair, <code>{e(d.pair.name)}</code>, against <code>{e(pt['single'])}</code>: "
+                     f"BIC better by {pt['bic_gain']:.1f} (margin {d.options.bic_margin:g}); beyond the single it "
+                     f"removes {100 * pt['extra_shrinkage']:.0f}% of what the single leaves in the channels it "
+                     f"explains (at least {100 * d.options.pair_extra_shrinkage:g}%), "
+                     f"{100 * pt['share_of_baseline_gap']:.0f}% of the baseline gap there (at least "
+                     f"{100 * d.options.pair_min_share:g}%), {rem} u<sub>val</sub> in its best channel (more than "
+                     f"1) and {net} u<sub>val</sub> net over all channels (more than {pt['net_threshold']:.3g}): "
+                     f"{'a second cause' if pt['passes'] else 'not a second cause'}.</p>")
     if d.warnings:
         parts.append("<h2>Warnings</h2><ul>" + "".join(f"<li>{e(w)}</li>" for w in d.warnings) + "</ul>")
     if d.unexplained:

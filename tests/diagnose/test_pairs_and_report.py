@@ -12,6 +12,7 @@ from drake_railcrash.cli import main
 from drake_railcrash.cluster import start_cluster
 from drake_railcrash.config.scenario import load_scenario
 from drake_railcrash.diagnose import DiagnoseOptions, diagnose
+from drake_railcrash.diagnose.report import html_report
 from drake_railcrash.io.isomme import read_test
 from drake_railcrash.synthetic.model_generator import write_synthetic
 
@@ -49,6 +50,8 @@ def test_slack_and_damping_together_are_named_as_the_pair(pair_diagnosis):
     js = d.to_dict()
     beyond = js["pair_beyond_single"]
     assert beyond["passes"] and beyond["net_removed_over_u_val"] > beyond["net_threshold"] > 1
+    html = html_report(d)
+    assert "a second cause" in html and "not a second cause" not in html
     assert [p["accepted"] for p in js["pairs"]].count(True) == 1
     assert not any(e["accepted"] for e in js["effects"])
 
