@@ -2,7 +2,10 @@
 considered: for re-checking the cases a change to one candidate can move without the hour of the full run. The
 cases are those of the full run with the same seeds (benchmarks/gap_benchmark.json), so rows compare one to one.
 
-    python benchmarks/gap_benchmark_subset.py OUT EFFECT [EFFECT ...] [--none-cases N] [--cache DIR]
+    python benchmarks/gap_benchmark_subset.py OUT EFFECT [EFFECT ...] [--seeds N] [--none-cases N] [--cache DIR]
+
+(`--seeds 0` runs the no-effect cases alone; name a two-car effect so that they alternate between the single- and
+two-car scenarios as in the full run.)
 
 Writes OUT/benchmark.json and OUT/benchmark.md (OUT/benchmark.partial.json as it goes: re-running resumes).
 """
@@ -31,7 +34,8 @@ def main(argv=None):
     with start_cluster(None, 2, out / ".dask") as cluster:
         res = run_benchmark(out, a.seeds, a.effects, opts, client=cluster.client, none_cases=a.none_cases,
                             candidates=[e.name for e in fx.select(None)], resume=True)
-    print(f"top-1 {res['top1_accuracy']:.0%}, none {res['none_as_none']:.0%}: {out / 'benchmark.md'}")
+    pct = lambda v: "-" if v is None else f"{v:.0%}"  # noqa: E731
+    print(f"top-1 {pct(res['top1_accuracy'])}, none {pct(res['none_as_none'])}: {out / 'benchmark.md'}")
 
 
 if __name__ == "__main__":
