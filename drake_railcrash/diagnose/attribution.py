@@ -401,21 +401,26 @@ class Candidate:
     intervals: dict | None = None
 
 
-def removal_ratio(target, S_from, S_to):
-    """max over channels of the residual energy removed, S_from - S_to, over the channel's validation
-    uncertainty U_c (None without u_val)."""
+def removed_over_u(target, S_from, S_to):
+    """Per channel, the residual energy removed, S_from - S_to, over the channel's validation uncertainty U_c
+    (None without u_val)."""
     if target.U is None:
         return None
-    return max((S_from[c] - S_to[c]) / max(target.U[c], 1e-300) for c in target.codes)
+    return [(S_from[c] - S_to[c]) / max(target.U[c], 1e-300) for c in target.codes]
+
+
+def removal_ratio(target, S_from, S_to):
+    """max over channels of removed_over_u (None without u_val)."""
+    r = removed_over_u(target, S_from, S_to)
+    return None if r is None else max(r)
 
 
 def net_removal(target, S_from, S_to):
-    """sum over channels of the residual energy removed, S_from - S_to, over each channel's U_c (None without
-    u_val): a gain in one channel net of the losses in the others, in units of the validation uncertainty. If
-    the U_c are independent one-sigma uncertainties, this sum's is sqrt(m) for m channels."""
-    if target.U is None:
-        return None
-    return float(sum((S_from[c] - S_to[c]) / max(target.U[c], 1e-300) for c in target.codes))
+    """sum over channels of removed_over_u (None without u_val): a gain in one channel net of the losses in the
+    others, in units of the validation uncertainty. If the U_c are independent one-sigma uncertainties, this sum's
+    is sqrt(m) for m channels."""
+    r = removed_over_u(target, S_from, S_to)
+    return None if r is None else float(sum(r))
 
 
 def explained_shrinkage(target, S_from, S_to):

@@ -1,0 +1,57 @@
+"""Why a candidate was accepted or not, channel by channel: independent benchmark cases re-diagnosed (no held-out
+test) and, for the two best singles and the best pair, each channel's residual energy over its U_c before and
+after, and its term of the noise-floor statistic (0 when the change is within U_c; beside it the term
+without that rule); then the pair's tests beyond its
+single (attribution.pair_beyond_single). docs/diagnosis.md, "Acceptance read against u_val".
+
+    python benchmarks/acceptance_detail.py OUT CASE [CASE ...]
+
+OUT is a `railcrash gap-benchmark --generator independent --budget reduced` folder; its cache makes this quick.
+"""
+import argparse
+from pathlib import Path
+
+from drake_railcrash.cli.diagnose import budget_options
+from drake_railcrash.diagnose import DiagnoseOptions, diagnose
+from drake_railcrash.diagnose.attribution import _accept, pair_beyond_single
+from drake_railcrash.diagnose.stations import read_description
+from drake_railcrash.io.isomme import read_test
+from drake_railcrash.synthetic import independent as ind
+from drake_railcrash.synthetic.independent_benchmark import _generated, stated_scenario
+
+
+def _channels(T, S0, c):
+    print(f"  {c.name}: dBIC {c.criterion['delta_vs_baseline']:.1f}, noise statistic {c.noise_statistic:.4g} "
+          f"(threshold {c.noise_threshold:.3g}), removes / u_val {c.removed_over_uval:.3g}, explained shrinkage "
+          f"{c.shrinkage_explained:.3f}")
+    for k in T.codes:
+        var = T.noise[k] / T.n_eff[k] if T.noise[k] else None
+        d = S0[k] - c.S[k]
+        term = "-" if var is None else f"{(0.0 if abs(d) <= T.U[k] else d / var):.4g} (without u_val {d / var:.4g})"
+        print(f"    {k}  S/U {S0[k] / T.U[k]:9.2f} -> {c.S[k] / T.U[k]:9.2f}  noise term {term}")
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("out", type=Path)
+    ap.add_argument("cases", nargs="+")
+    a = ap.parse_args(argv)
+    opts = budget_options(DiagnoseOptions(eval_s=0.25, cache_dir=str(a.out / "cache"), report=False), "reduced")
+    cases = {c["id"]: c for c in ind.benchmark_cases(3)}
+    for cid in a.cases:
+        g = _generated(a.out, cases[cid])
+        sc = stated_scenario(g["scenario"], g["description"])
+        d = diagnose(read_test(g["test"]), sc, None, opts, stations=read_description(g["description"]),
+                     source=g["test"])
+        T, S0 = d.target, d.baseline["S"]
+        print(f"{cid}: hidden {g['answer']['effect']}, verdict {d.verdict}")
+        for c in d.effects[:2]:
+            _channels(T, S0, c)
+        if d.pair is not None:
+            _channels(T, S0, d.pair)
+            single = next((c for c in d.effects if _accept(c, opts)), d.effects[0])
+            print("  beyond the single:", d.pair_test or pair_beyond_single(T, S0, single, d.pair, opts))
+
+
+if __name__ == "__main__":
+    main()
