@@ -123,7 +123,8 @@ class WallParams:
     height: float            # m above rail, when not following
     sphere_radius: float     # m, the coupler sphere
     sphere_height: float     # m above rail
-    sphere_lateral: float    # m, + left
+    sphere_lateral: float    # m, + left, the coupler sphere alone
+    contact_lateral: float = 0.0   # m, + left, the coupler sphere and its wall sphere together
 
 
 def impact_stiffness_si(k_us, exponent):
@@ -144,11 +145,13 @@ class ImpactParams:
         e = im.exponent
         wall = WallParams(radius=im.wall_radius_ft * u.FT, follows_sphere=im.wall_follows_sphere,
                           height=im.wall_height_ft * u.FT, sphere_radius=im.sphere_radius_ft * u.FT,
-                          sphere_height=im.sphere_height_ft * u.FT, sphere_lateral=im.sphere_lateral_ft * u.FT)
+                          sphere_height=im.sphere_height_ft * u.FT, sphere_lateral=im.sphere_lateral_ft * u.FT,
+                          contact_lateral=im.contact_lateral_ft * u.FT)
         common = dict(exponent=e, damping=im.damping_lbf_s_per_ft * u.LBF_S_PER_FT,
                       penetration=im.penetration_ft * u.FT, friction=im.friction)
         coupler = dict(name="coupler", frame="coupler_sphere",
-                       offset=(0.0, wall.sphere_lateral, wall.sphere_height - SDF_SPHERE_HEIGHT_FT * u.FT),
+                       offset=(0.0, wall.sphere_lateral + wall.contact_lateral,
+                               wall.sphere_height - SDF_SPHERE_HEIGHT_FT * u.FT),
                        contact_distance=wall.radius + wall.sphere_radius,
                        stiffness=impact_stiffness_si(im.stiffness_lbf_per_ft, e), **common)
         if not sc.front_face.enabled:

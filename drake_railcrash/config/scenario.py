@@ -101,7 +101,12 @@ class Impact:
     wall_radius_ft: float = f(100.0, lo=0.0, lo_open=True)
     sphere_radius_ft: float = f(0.5, lo=0.0, lo_open=True)
     sphere_height_ft: float = f(3.725, lo=0.0, hi=14.0, doc="coupler sphere centre above rail")
-    sphere_lateral_ft: float = f(0.0, lo=-5.0, hi=5.0, doc="lateral offset of the coupler sphere (+ left)")
+    sphere_lateral_ft: float = f(0.0, lo=-5.0, hi=5.0, doc="lateral offset of the coupler sphere (+ left) against "
+                                 "the wall sphere on the track centre line: the force turns by about the offset "
+                                 "over the radii (the thesis's perturbation of the force's direction, 6.3)")
+    contact_lateral_ft: float = f(0.0, lo=-5.0, hi=5.0, doc="lateral offset of the first contact on the flat wall (+ "
+                                  "left): the coupler sphere and its wall sphere together, so the force is normal "
+                                  "to the wall at first contact (an eccentric impact: a yaw moment, no side force)")
     wall_follows_sphere: bool = f(True, doc="wall sphere centre at the coupler sphere's height: the wall acts as a "
                                   "flat plane whatever the contact height (Section 4.2)")
     wall_height_ft: float = f(3.725, lo=-100.0, hi=100.0, doc="wall sphere centre above rail, if not following")

@@ -223,16 +223,17 @@ class ConsistBuilder:
         sphere = points[0]
         x1 = self.impact.spheres[0].contact_distance + self.params.simulation.gap
         wall_z = sphere[2] if wall.follows_sphere else wall.height
-        dz, dy = sphere[2] - wall_z, sphere[1]
+        wall_y = wall.contact_lateral
+        dz, dy = sphere[2] - wall_z, sphere[1] - wall_y
         if x1 ** 2 <= dy ** 2 + dz ** 2:
             raise InputError(p.scenario.source, "impact.sphere_height_ft",
                              "sphere offset from the wall centre exceeds the radii")
-        centre = np.array([sphere[0] + np.sqrt(x1 ** 2 - dy ** 2 - dz ** 2), 0.0, wall_z])
+        centre = np.array([sphere[0] + np.sqrt(x1 ** 2 - dy ** 2 - dz ** 2), wall_y, wall_z])
         out = [centre]
         for point in points[1:]:
             c = centre.copy()
             if wall.follows_sphere:
-                c[2] = point[2]
+                c[1], c[2] = point[1], point[2]
             out.append(c)
         return np.array(out)
 

@@ -121,3 +121,41 @@ def test_pushback_travel_is_a_discrete_state(pushback_model):
     assert u_stored > 0.3 * 0.3048
     out2 = imp.get_output_port(0).Eval(ctx)
     np.testing.assert_allclose(out2, out1, rtol=1e-9, atol=1e-6)
+
+
+# ----------------------------------------------------------------------------- lateral offsets against the wall
+
+def _first_contact(overrides, pen_ft=0.01):
+    """(Fx, Fy, Fz) on the car (N) and the yaw moment about the car body CG (N m) at pen_ft of penetration from the
+    rest state, and the coupler sphere's rest y (m)."""
+    from drake_railcrash import units as u
+    from drake_railcrash.config.scenario import load_scenario
+    from drake_railcrash.model.builder import make_consist_diagram
+    m = make_consist_diagram(load_scenario("single-car", overrides))
+    imp = m.systems["impact"]
+    x = _advanced(m, (m.scenario.simulation.gap_ft + pen_ft) * u.FT)
+    _, _, _, F = imp.compute(x)
+    P, _, _ = imp.points.evaluate(x)
+    body = m.plant.GetBodyByName("car_body", m.cars[0].instance)
+    ctx = m.plant.CreateDefaultContext()
+    m.plant.SetPositionsAndVelocities(ctx, x)
+    cg = body.EvalPoseInWorld(ctx).multiply(body.default_spatial_inertia().get_com())
+    r = P[0] - cg
+    return F[0], r[0] * F[0][1] - r[1] * F[0][0], P[0][1]
+
+
+def test_an_eccentric_contact_on_the_flat_wall_pushes_straight_back():
+    """contact_lateral_ft moves the coupler sphere and its wall sphere together: the force is normal to the
+    (flat) wall, its yaw moment F d; sphere_lateral_ft moves the sphere alone against the wall sphere on the
+    centre line, which turns the force by d over the radii (the thesis's perturbation of its direction, 6.3)."""
+    from drake_railcrash import units as u
+    d = 0.8
+    F0, M0, y0 = _first_contact({})
+    Fc, Mc, yc = _first_contact({"impact.contact_lateral_ft": d})
+    Fs, Ms, ys = _first_contact({"impact.sphere_lateral_ft": d})
+    assert yc - y0 == pytest.approx(d * u.FT) and ys - y0 == pytest.approx(d * u.FT)
+    assert Fc[0] == pytest.approx(F0[0], rel=1e-6) and Fc[0] < 0
+    assert abs(Fc[1]) < 1e-9 * abs(Fc[0])
+    assert Mc == pytest.approx(-Fc[0] * d * u.FT, rel=1e-6)
+    x1 = (100.0 + 0.5) * u.FT
+    assert Fs[1] / -Fs[0] == pytest.approx(d * u.FT / x1, rel=1e-3)
