@@ -212,10 +212,11 @@ class ConsistBuilder:
 
     def _wall_centres(self, frames):
         """Each sphere's wall sphere centre. The coupler's is placed `gap` ahead of the coupler sphere at rest: at
-        the sphere's height when the wall follows it (a flat wall wherever the contact is), else at the wall height.
-        A level wall (wall_follows_sphere) is a plane for every contact: each further sphere meets a wall sphere
-        centred at its own height at rest, in the same plane; a wall centre at a fixed height is one sphere for
-        all."""
+        the sphere's height when the wall follows it (a flat wall wherever the contact is), else at the wall height;
+        laterally at the contact's offset (impact.contact_lateral_ft), so that a sphere moved by sphere_lateral_ft
+        alone meets it off its centre line and the force turns. A level wall (wall_follows_sphere) is a plane for
+        every contact: each further sphere meets a wall sphere centred at its own height and lateral position at
+        rest, in the same plane; a wall centre at a fixed height is one sphere for all."""
         from drake_railcrash.model.kinematics import PointSet
         p, wall = self.parts, self.impact.wall
         x = np.concatenate([self.x_rest, np.zeros(p.plant.num_velocities())])

@@ -333,8 +333,8 @@ def _rows():
         Bound(lo=5.5, hi=7.5), "G", source="`mean_force_ma_lbf` / `total_mass_lbm`")
     add("5.3.2.lateral", "5.3.2", "maximum lateral displacement of the lead end", "test", "\"approximately 1 foot\"",
         lambda m: m["single"]["max_lateral_ft"], Bound(hi=0.1), "ft", source="`max_lateral_ft`",
-        differs="the baseline is symmetric: nothing in it moves the car laterally (the lateral_offset effect and "
-                "`impact.sphere_lateral_ft` do)")
+        differs="the baseline is symmetric: nothing in it moves the car laterally (the lateral_offset effect, "
+                "`impact.contact_lateral_ft` and `impact.sphere_lateral_ft` do)")
     add("5.3.3.siv_commuter", "5.3.3", "secondary impact velocity, commuter seat (2 ft)", "test",
         "\"approximately 19 mph\"", lambda m: m["single"]["siv_commuter_mph"], within(19.0, 2.0), "mph",
         source="`siv_commuter_mph`")
