@@ -163,7 +163,8 @@ def run_independent_benchmark(out_dir, seeds=3, options=None, client=None, log=p
     order = {c["id"]: i for i, c in enumerate(cases)}
     rows.sort(key=lambda r: order[r["case"]])
     result = score(rows)
-    result.update({"seconds": time.perf_counter() - t0, "seeds": seeds, "config": config, "rows": rows})
+    result.update({"seconds": sum(r.get("seconds", 0.0) for r in rows), "run_seconds": time.perf_counter() - t0,
+                   "seeds": seeds, "config": config, "rows": rows})
     write_text(out / "benchmark.json", json.dumps(finite(result), indent=1))
     write_text(out / "benchmark.md", format_markdown(result))
     return result
