@@ -62,6 +62,11 @@ def add_parsers(sub):
     p.add_argument("--speed-sd", type=float, default=0.01, help="stated impact speed uncertainty, 1 sigma, fraction")
     p.add_argument("--mass-sd", type=float, default=0.01, help="stated car mass uncertainty, 1 sigma, fraction")
     p.add_argument("--crush-sd", type=float, default=0.05, help="crush curve force uncertainty, 1 sigma, fraction")
+    p.add_argument("--inertia-sd", type=float, default=0.2,
+                   help="car body inertia uncertainty (wall tests), 1 sigma of the log of the scale (0.2: the shake "
+                        "test's ~1.5 at 2 sigma, thesis 3.2.4)")
+    p.add_argument("--cg-sd-in", type=float, default=2.0,
+                   help="car body CG height uncertainty (wall tests), 1 sigma, inches (thesis 3.2.4)")
     p.set_defaults(func=cmd_diagnose)
 
     s = sub.add_parser("synth", help="write a synthetic ISO-MME test: the model + one effect + nuisance")
@@ -147,6 +152,10 @@ def cmd_diagnose(args):
     for key in ("speed_sd", "mass_sd", "crush_sd"):
         if not 0 <= getattr(args, key) < 0.5:
             raise InputError("--" + key.replace("_", "-"), key, "must be a fraction in [0, 0.5)")
+    if not 0 <= args.inertia_sd <= 0.5:
+        raise InputError("--inertia-sd", "inertia_sd", "must be a log-scale sigma in [0, 0.5]")
+    if not 0 <= args.cg_sd_in <= 12:
+        raise InputError("--cg-sd-in", "cg_sd_in", "must be inches in [0, 12] (3 sigma within the +/-36 in shift)")
     if not 0 <= args.interval_level < 1:
         raise InputError("--interval-level", "interval_level", "must be a confidence in [0, 1) (0: no intervals)")
     if args.mc_samples is not None and args.mc_samples < 2:
@@ -155,6 +164,7 @@ def cmd_diagnose(args):
                                           report=not args.no_report, stations=args.stations,
                                           validation=not args.no_validation, speed_sd=args.speed_sd,
                                           mass_sd=args.mass_sd, crush_sd=args.crush_sd,
+                                          inertia_sd=args.inertia_sd, cg_sd_in=args.cg_sd_in,
                                           interval_level=args.interval_level, fit_channels=args.fit_channels),
                           args.budget)
     if args.mc_samples is not None:

@@ -63,3 +63,19 @@ def mass_overrides(scenario, factors):
 def crush_overrides(scenario, factors):
     """Each crush scale times its factor (crush_keys order)."""
     return {k: _get(scenario, k) * x for k, x in zip(crush_keys(scenario), factors)}
+
+
+def body_overrides(scenario, inertia_factors, cg_shifts_in):
+    """Each car body's roll, pitch and yaw inertia scales times its factor and its CG height shifted by its
+    inches (mass_sections order; sections without a car body, and zero changes, give no key)."""
+    over = {}
+    for s, fi, dz in zip(mass_sections(scenario), inertia_factors, cg_shifts_in):
+        v = getattr(scenario, s)
+        if not hasattr(v, "body_cg_shift_in"):
+            continue
+        if fi != 1.0:
+            over.update({f"{s}.body_{a}_inertia_scale": getattr(v, f"body_{a}_inertia_scale") * float(fi)
+                         for a in ("roll", "pitch", "yaw")})
+        if dz != 0.0:
+            over[f"{s}.body_cg_shift_in"] = v.body_cg_shift_in + float(dz)
+    return over

@@ -92,12 +92,21 @@ def _scale(code, quantity=None):
     return (1 / G0, "g") if code[12:14] == "AC" else (1 / IN, "in")
 
 
+def _body_words(mc):
+    """The car body draws of a wall test's Monte Carlo, in words (none in results written before them)."""
+    if not mc.get("inertia_sd") and not mc.get("cg_sd_in"):
+        return ""
+    return (f"; wall tests: car body inertias {mc.get('inertia_sd', 0):g} in the log of their scale, CG height "
+            f"{mc.get('cg_sd_in', 0):g} in")
+
+
 def _validation_html(v):
     """The V&V 20 tables: U_c per channel (its parts), E and u_val per phase x band and per derived quantity."""
     e = escape
     out = [f"<h2>Validation uncertainty ({e(v['method'])})</h2>",
            f"<p>Monte Carlo: {v['monte_carlo']['samples']} runs (1 sigma: speed {100 * v['monte_carlo']['speed_sd']:g}%, "
-           f"mass {100 * v['monte_carlo']['mass_sd']:g}%, crush curves {100 * v['monte_carlo']['crush_sd']:g}%); "
+           f"mass {100 * v['monte_carlo']['mass_sd']:g}%, crush curves {100 * v['monte_carlo']['crush_sd']:g}%"
+           + _body_words(v["monte_carlo"]) + "); "
            "numerical: time step h against h/2; measurement: the test's pre-impact noise.</p>"]
     rows = [[e(c), f"{u['total']:.4g}", f"{u['numerical']:.3g}", f"{u['input']:.3g}", f"{u['measurement']:.3g}"]
             for c, u in v["channel_energy"].items()]

@@ -62,6 +62,8 @@ class DiagnoseOptions:
     speed_sd: float = 0.01
     mass_sd: float = 0.01
     crush_sd: float = 0.05
+    inertia_sd: float = 0.2
+    cg_sd_in: float = 2.0
     stations: str | None = None
     cache_dir: str | None = None
     report: bool = True

@@ -7,7 +7,8 @@ taken for a model error and a candidate effect counts only for what it removes b
            (Richardson; V&V 20 Section 5).
   u_input  input: the standard deviation of S over a Monte Carlo of the stated input uncertainties (each car's
            mass, the impact speed, each crush curve's force scale, normal 1 sigma, truncated at 3 sigma, a fixed
-           seed), run as tasks on the Dask cluster (V&V 20 Section 6, the sampling method).
+           seed; on the wall also each car body's inertias and CG height, thesis 3.2.4), run as tasks on the Dask
+           cluster (V&V 20 Section 6, the sampling method).
   u_D      measurement: the test's pre-impact noise after the same processing (its variance sigma_c^2).
 
 All on the diagnoser's processed signals (0-60 Hz, 1 kHz, the interval of evaluation). Per channel the energies
@@ -41,8 +42,12 @@ def channel_words(code):
 
 def input_samples(scenario, opts):
     """The Monte Carlo's scenarios: stated speed, each car's mass and each crush curve's force scale drawn
-    normal (1 sigma: opts.speed_sd, mass_sd, crush_sd; truncated at 3 sigma) from a fixed seed."""
+    normal (1 sigma: opts.speed_sd, mass_sd, crush_sd; truncated at 3 sigma) from a fixed seed; on the wall, each
+    car body's roll, pitch and yaw inertias scaled together, log-normal (1 sigma of the log: opts.inertia_sd), and
+    its CG height shifted (1 sigma: opts.cg_sd_in), from a second stream of the same seed (thesis 3.2.4: the shake
+    test put the inertias ~50% above the model's and the CG 0.3 to 7.3 in higher, too uncertain to adopt)."""
     rng = np.random.default_rng(opts.mc_seed)
+    body_rng = np.random.default_rng([opts.mc_seed, 1])
     n_mass, n_crush = len(conditions.mass_sections(scenario)), len(conditions.crush_keys(scenario))
     wall = not scenario.collision.enabled
     out = []
@@ -52,6 +57,10 @@ def input_samples(scenario, opts):
         over = {**conditions.speed_overrides(scenario, 1 + opts.speed_sd * z[0]),
                 **conditions.mass_overrides(scenario, [1 + opts.mass_sd * x for x in zm[:n_mass]]),
                 **conditions.crush_overrides(scenario, [1 + opts.crush_sd * x for x in zc])}
+        if wall:
+            zb = np.clip(body_rng.standard_normal((n_mass, 2)), -3.0, 3.0)
+            over.update(conditions.body_overrides(scenario, np.exp(opts.inertia_sd * zb[:, 0]),
+                                                  opts.cg_sd_in * zb[:, 1]))
         out.append(scenario.with_overrides(over, "validation Monte Carlo"))
     return out
 
@@ -170,6 +179,7 @@ class Validation:
         return {"method": "ASME V&V 20: u_val = sqrt(u_num^2 + u_input^2 + u_D^2); E = S - D",
                 "monte_carlo": {"samples": len(self.samples), "speed_sd": self.opts.speed_sd,
                                 "mass_sd": self.opts.mass_sd, "crush_sd": self.opts.crush_sd,
+                                "inertia_sd": self.opts.inertia_sd, "cg_sd_in": self.opts.cg_sd_in,
                                 "seed": self.opts.mc_seed},
                 "numerical": {"order": ORDER_P, "steps_s": "h and h/2"},
                 "bands_hz": [list(b) for b in BANDS_HZ], "phases": [list(p) for p in self.phases],
@@ -253,6 +263,7 @@ class QuantityValidation:
                           "tolerance",
                 "monte_carlo": {"samples": len(self.samples), "speed_sd": self.opts.speed_sd,
                                 "mass_sd": self.opts.mass_sd, "crush_sd": self.opts.crush_sd,
+                                "inertia_sd": self.opts.inertia_sd, "cg_sd_in": self.opts.cg_sd_in,
                                 "seed": self.opts.mc_seed},
                 "numerical": {"order": ORDER_P, "steps_s": "h and h/2"}, "bands_hz": [], "phases": [],
                 "channel_energy": self.energy(),

@@ -61,3 +61,31 @@ def test_the_wall_models_nuisance_and_monte_carlo_are_unchanged(name):
                                                                   rel=1e-12)
         for i, k in enumerate(("draft_sill_scale", "side_sill_scale", "roof_sill_scale")):
             assert getattr(d.crush, k) == pytest.approx(getattr(sc.crush, k) * (1 + 0.05 * z[3 + i]), rel=1e-12)
+
+
+@pytest.mark.parametrize("name", ["single-car", "two-car"])
+def test_the_wall_monte_carlo_draws_each_car_bodys_inertias_and_cg_height(name):
+    """Thesis 3.2.4: the shake test's inertias ~50% above the model's (2 sigma of the log at the default 0.2) and
+    its CG 0.3 to 7.3 in above; the three inertias scale together, each car apart."""
+    sc = load_scenario(name)
+    opts = DiagnoseOptions(mc_samples=60)
+    draws = input_samples(sc, opts)
+    cars = ["car"] + (["trailing_car"] if sc.consist.cars > 1 else [])
+    logs, shifts = {}, {}
+    for c in cars:
+        base = getattr(sc, c)
+        r = np.array([[getattr(getattr(d, c), f"body_{a}_inertia_scale") / getattr(base, f"body_{a}_inertia_scale")
+                       for a in ("roll", "pitch", "yaw")] for d in draws])
+        assert np.allclose(r, r[:, :1], rtol=1e-12)
+        logs[c] = np.log(r[:, 0])
+        shifts[c] = np.array([getattr(d, c).body_cg_shift_in - base.body_cg_shift_in for d in draws])
+        for x, sd in ((logs[c], opts.inertia_sd), (shifts[c], opts.cg_sd_in)):
+            assert np.all(np.abs(x) <= 3 * sd + 1e-12) and 0.7 * sd < x.std() < 1.3 * sd
+        assert np.corrcoef(logs[c], shifts[c])[0, 1] ** 2 < 0.25
+    if len(cars) > 1:
+        assert np.corrcoef(logs["car"], logs["trailing_car"])[0, 1] ** 2 < 0.25
+    off = input_samples(sc, DiagnoseOptions(mc_samples=3, inertia_sd=0.0, cg_sd_in=0.0))
+    for d in off:
+        for c in cars:
+            assert getattr(d, c).body_pitch_inertia_scale == getattr(sc, c).body_pitch_inertia_scale
+            assert getattr(d, c).body_cg_shift_in == getattr(sc, c).body_cg_shift_in
