@@ -54,19 +54,19 @@ whose driving force is itself unexplained. Verdict: the best candidate by BIC th
 tests, is not confounded, improves BIC by more than `bic_margin` and has an explained shrinkage of at least
 `min_shrinkage`; else `none`.
 
-Pairs (from a joint grid, not from the two best singles): every pair of the `pair_top` best singles is evaluated on
-the product of each effect's `pair_grid_levels` best coarse-grid points and its refined optimum, at the baseline's
-nuisance, and the `pair_refine` best pair points (points a longitudinal gap confounds after the others) are refined
-jointly with the nuisance; each pair optimum projected onto either of its effects (the other at its null) is a
-single-effect model too and replaces that single's fit when its BIC is lower. The best pair not confounded (else
-the best) becomes the verdict ("a+b") only if it passes every test a single must, and
-beats the best single (the accepted one, else the best by BIC: slack and damping together may each fail alone) by
-the BIC margin, removes beyond it more than u_val in some channel, at least `pair_extra_shrinkage` of what it leaves
-and at least `pair_min_share` (10%) of the baseline gap in the channels it explains, and net over all m channels
-more than the validation uncertainty of their sum (sum_c (S_c,single - S_c,pair) / U_c > sqrt(m)): a second cause
-must explain a material share of the gap, as a single one must, not polish a fit that already removed nearly all
-of it, nor trade a gain in one channel for losses in others (pair_beyond_single; `pair_beyond_single` in
-diagnosis.json).
+Pairs (from a joint grid, not from the two best singles): every pair of the `pair_top` best singles and of the best
+one's residual partner (the candidate that removes most of what the best leaves beyond u_val, residual_partner) is
+evaluated on the product of each effect's `pair_grid_levels` best coarse-grid points and its refined optimum, at the
+baseline's nuisance, and the `pair_refine` best pair points (points a longitudinal gap confounds after the others) are
+refined jointly with the nuisance; each pair optimum projected onto either of its effects (the other at its null) is a
+single-effect model too and replaces that single's fit when its BIC is lower. The best pair not confounded (else the
+best) becomes the verdict ("a+b") only if it passes every test a single must, and beats the best single (the accepted
+one, else the best by BIC: slack and damping together may each fail alone) by the BIC margin, removes beyond it more
+than u_val in some channel, at least `pair_extra_shrinkage` of what it leaves and at least `pair_min_share` (10%) of
+the baseline gap in the channels it explains, and net over all m channels more than the validation uncertainty of
+their sum (sum_c (S_c,single - S_c,pair) / U_c > sqrt(m)): a second cause must explain a material share of the gap, as
+a single one must, not polish a fit that already removed nearly all of it, nor trade a gain in one channel for losses
+in others (pair_beyond_single; `pair_beyond_single` in diagnosis.json).
 
 Nuisance at its bound: a fitted speed or mass scale within 5% of its bound is a warning (the nuisance absorbs a
 gap that may be model-form error); the candidates' grids and refinements then start from the stated conditions,
@@ -655,6 +655,24 @@ def _validation(scenario, target, opts, ex):
     return Validation(target, ys[0], ys[1], ys[2:], scenario, opts)
 
 
+def residual_partner(target, best, others):
+    """The candidate among `others` that explains most of the gap the best single `best` leaves, the forward
+    selection step towards a second cause: sum_c min(S_best,c - S_c, S_best,c - U_c) / U_c over the channels,
+    each term floored at 0 (where it fits better than the best, up to what the best leaves beyond u_val). A
+    second cause that acts on other channels (a lateral offset beside a vertical one) can rank low by BIC and
+    still explain most of what is left. None without u_val, or when no candidate explains more than sqrt(m), the
+    validation uncertainty of a sum of m channels' terms (pair_beyond_single's net threshold)."""
+    if target.U is None or not others:
+        return None
+
+    def beyond(c):
+        return sum(max(0.0, min(best.S[k] - c.S[k], best.S[k] - target.U[k])) / max(target.U[k], 1e-300)
+                   for k in target.codes)
+
+    score, i = max((beyond(c), i) for i, c in enumerate(others))
+    return others[i] if score > math.sqrt(len(target.codes)) else None
+
+
 def _pair_levels(eff, grid_pts, single, n):
     """A pair grid's levels of one effect: its n best coarse grid points (by BIC) and its refined single
     optimum (unit coordinates)."""
@@ -673,7 +691,8 @@ def pair_grid_task(scenario, names, units, target, opts):
 
 def _fit_pairs(scenario, grid_sc, effs, cands, grid_by, target, opts, ex, nz_unit, S_base):
     """Pairs from a joint grid: every pair of the pair_top best single candidates (the last replaced by the best
-    one a longitudinal gap does not confound when it confounds them all), each on the product of the
+    one a longitudinal gap does not confound when it confounds them all) and of the best's residual partner
+    (residual_partner, when it is not among them), each on the product of the
     two effects' pair levels (_pair_levels) at the baseline's nuisance; the pair_refine best grid points
     (by BIC; those a longitudinal gap confounds, driving_gap against S_base, the baseline at the grid's nuisance,
     after the others) refined jointly with the nuisance. Returns [(effects, refined fit, grid size)]."""
@@ -683,6 +702,11 @@ def _fit_pairs(scenario, grid_sc, effs, cands, grid_by, target, opts, ex, nz_uni
         free = next((c for c in cands if c.name in by and not c.confounded_by), None)
         if free is not None:
             top[-1] = free
+    if top:
+        names = {c.name for c in top}
+        partner = residual_partner(target, top[0], [c for c in cands if c.name in by and c.name not in names])
+        if partner is not None:
+            top.append(partner)
     jobs, meta = [], []
     for i in range(len(top)):
         for j in range(i + 1, len(top)):

@@ -13,6 +13,7 @@ from drake_railcrash.diagnose.attribution import (
     Target,
     net_removal,
     pair_beyond_single,
+    residual_partner,
 )
 from drake_railcrash.diagnose.signals import DiagnoseOptions, ProcessedSignals
 
@@ -85,3 +86,20 @@ def test_net_removal_is_none_without_u_val():
     tgt = _target([1e-2] * 4)
     tgt.U = None
     assert net_removal(tgt, _S(1, 1, 1, 1), _S(0, 0, 0, 0)) is None
+
+
+def test_the_residual_partner_is_the_candidate_explaining_what_the_best_single_leaves():
+    """The best single removes the vertical gaps (channels 0-2) and leaves 80 U_c beyond u_val in the fourth; a
+    third-ranked candidate removes 60 of those 80, one ranked second removes more in total but in the channels
+    the best explains better: the partner is the third, credited 60 (where it beats the best, up to what the best
+    leaves beyond U_c)."""
+    tgt = _target([1e-2] * 4)
+    best = _cand("vertical", _S(10, 5, 3, 81), -200)
+    same = _cand("also_vertical", _S(12, 6, 3, 81), -150)
+    other = _cand("lateral", _S(100, 50, 30, 21), -120)
+    assert residual_partner(tgt, best, [same, other]) is other
+    small = _cand("lateral", _S(100, 50, 30, 80), -120)        # 1 U_c below the best: within sqrt(m) = 2
+    assert residual_partner(tgt, best, [same, small]) is None
+    tgt.U = None
+    assert residual_partner(tgt, best, [same, other]) is None
+
