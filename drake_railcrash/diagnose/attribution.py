@@ -532,11 +532,15 @@ def pair_beyond_single(target, S0, best, pair, opts):
     channel, at least pair_extra_shrinkage of what the single leaves and pair_min_share of the baseline gap in
     the channels it explains, and, net over all m channels, more than the validation uncertainty of their sum
     (net_removal > sqrt(m)): a second effect that trades a gain in one channel against losses in the others is
-    not a second cause. Returns the values and `passes`."""
-    r_extra = removal_ratio(target, best.S, pair.S)
-    net = net_removal(target, best.S, pair.S)
-    extra, chans = explained_shrinkage(target, best.S, pair.S)
-    g0c, gbc, gpc = (target.gap_by_channel(S) for S in (S0, best.S, pair.S))
+    not a second cause. "Beyond the single" is counted from min(S_single,c, S0_c) in each channel: where the
+    single made a channel worse than the baseline, undoing that loss explains none of the test's gap (a body
+    mode that upsets the vertical channels, "repaired" by a suspension change: ind-032). Returns the values and
+    `passes`."""
+    ref = {c: min(best.S[c], S0[c]) for c in target.codes}
+    r_extra = removal_ratio(target, ref, pair.S)
+    net = net_removal(target, ref, pair.S)
+    extra, chans = explained_shrinkage(target, ref, pair.S)
+    g0c, gbc, gpc = (target.gap_by_channel(S) for S in (S0, ref, pair.S))
     base_x = sum(g0c[c] for c in chans)
     share = (sum(gbc[c] - gpc[c] for c in chans) / base_x) if base_x > 0 else 0.0
     net_min = math.sqrt(len(target.codes))
@@ -655,18 +659,20 @@ def _validation(scenario, target, opts, ex):
     return Validation(target, ys[0], ys[1], ys[2:], scenario, opts)
 
 
-def residual_partner(target, best, others):
-    """The candidate among `others` that explains most of the gap the best single `best` leaves, the forward
-    selection step towards a second cause: sum_c min(S_best,c - S_c, S_best,c - U_c) / U_c over the channels,
-    each term floored at 0 (where it fits better than the best, up to what the best leaves beyond u_val). A
-    second cause that acts on other channels (a lateral offset beside a vertical one) can rank low by BIC and
-    still explain most of what is left. None without u_val, or when no candidate explains more than sqrt(m), the
-    validation uncertainty of a sum of m channels' terms (pair_beyond_single's net threshold)."""
+def residual_partner(target, S0, best, others):
+    """The candidate among `others` that explains most of the baseline's gap the best single `best` leaves (S0:
+    the baseline's residual energies), the forward selection step towards a second cause: with L_c =
+    min(S_best,c, S0_c), sum_c min(L_c - S_c, L_c - U_c) / U_c over the channels, each term floored at 0 (where it
+    fits better than both, up to what is left beyond u_val). A second cause that acts on other channels (a lateral
+    offset beside a vertical one) can rank low by BIC and still explain most of what is left. None without u_val,
+    or when no candidate explains more than sqrt(m), the validation uncertainty of a sum of m channels' terms
+    (pair_beyond_single's net threshold)."""
     if target.U is None or not others:
         return None
+    left = {k: min(best.S[k], S0[k]) for k in target.codes}
 
     def beyond(c):
-        return sum(max(0.0, min(best.S[k] - c.S[k], best.S[k] - target.U[k])) / max(target.U[k], 1e-300)
+        return sum(max(0.0, min(left[k] - c.S[k], left[k] - target.U[k])) / max(target.U[k], 1e-300)
                    for k in target.codes)
 
     score, i = max((beyond(c), i) for i, c in enumerate(others))
@@ -692,19 +698,22 @@ def pair_grid_task(scenario, names, units, target, opts):
 def _fit_pairs(scenario, grid_sc, effs, cands, grid_by, target, opts, ex, nz_unit, S_base):
     """Pairs from a joint grid: every pair of the pair_top best single candidates (the last replaced by the best
     one a longitudinal gap does not confound when it confounds them all) and of the best's residual partner
-    (residual_partner, when it is not among them), each on the product of the
-    two effects' pair levels (_pair_levels) at the baseline's nuisance; the pair_refine best grid points
-    (by BIC; those a longitudinal gap confounds, driving_gap against S_base, the baseline at the grid's nuisance,
-    after the others) refined jointly with the nuisance. Returns [(effects, refined fit, grid size)]."""
+    (residual_partner, when it is not among them), each on the product of the two effects' pair levels
+    (_pair_levels) at the baseline's nuisance; the pair_refine best grid points (by BIC; those a longitudinal gap
+    confounds, driving_gap against S_base, the baseline at the grid's nuisance, after the others) refined jointly
+    with the nuisance, the pairs with the partner ranked apart with pair_refine of their own (on unrefined grid
+    points a partner's pair would otherwise take the place of the best singles' pair). Returns [(effects, refined
+    fit, grid size)]."""
     by = {e.name: e for e in effs}
     top = [c for c in cands if c.name in by][:opts.pair_top]
     if len(top) > 1 and all(c.confounded_by for c in top):
         free = next((c for c in cands if c.name in by and not c.confounded_by), None)
         if free is not None:
             top[-1] = free
+    partner = None
     if top:
         names = {c.name for c in top}
-        partner = residual_partner(target, top[0], [c for c in cands if c.name in by and c.name not in names])
+        partner = residual_partner(target, S_base, top[0], [c for c in cands if c.name in by and c.name not in names])
         if partner is not None:
             top.append(partner)
     jobs, meta = [], []
@@ -729,7 +738,8 @@ def _fit_pairs(scenario, grid_sc, effs, cands, grid_by, target, opts, ex, nz_uni
         n = best.get(key, (None, None, math.inf, 0, math.inf))
         best[key] = (units, S, b, n[3] + 1, f) if f < n[4] else (n[0], n[1], n[2], n[3] + 1, n[4])
     ranked = sorted(best.items(), key=lambda kv: (bool(driving_gap(target, S_base, kv[1][1])), kv[1][2]))
-    ranked = ranked[:opts.pair_refine]
+    with_partner = [kv for kv in ranked if partner is not None and partner.name in kv[0]]
+    ranked = [kv for kv in ranked if kv not in with_partner][:opts.pair_refine] + with_partner[:opts.pair_refine]
     args, info = [], []
     for (n1, n2), (units, S, _, ng, _) in ranked:
         e1, e2 = by[n1], by[n2]

@@ -94,12 +94,32 @@ def test_the_residual_partner_is_the_candidate_explaining_what_the_best_single_l
     the best explains better: the partner is the third, credited 60 (where it beats the best, up to what the best
     leaves beyond U_c)."""
     tgt = _target([1e-2] * 4)
+    base = _S(100, 50, 30, 81)
     best = _cand("vertical", _S(10, 5, 3, 81), -200)
     same = _cand("also_vertical", _S(12, 6, 3, 81), -150)
     other = _cand("lateral", _S(100, 50, 30, 21), -120)
-    assert residual_partner(tgt, best, [same, other]) is other
+    assert residual_partner(tgt, base, best, [same, other]) is other
     small = _cand("lateral", _S(100, 50, 30, 80), -120)        # 1 U_c below the best: within sqrt(m) = 2
-    assert residual_partner(tgt, best, [same, small]) is None
+    assert residual_partner(tgt, base, best, [same, small]) is None
     tgt.U = None
-    assert residual_partner(tgt, best, [same, other]) is None
+    assert residual_partner(tgt, base, best, [same, other]) is None
+    worse = _cand("vertical", _S(10, 5, 3, 150), -200)           # the best itself adds 69 U_c to the fourth
+    undo = _cand("undo", _S(100, 50, 30, 82), -120)               # back to the baseline's level, no further
+    tgt.U = {c: 1.0 for c in CODES}
+    assert residual_partner(tgt, base, worse, [undo]) is None
+
+
+def test_a_pair_that_only_undoes_its_singles_loss_is_not_a_second_cause():
+    """The single removes 90 U_c longitudinally and adds 60 U_c to a vertical channel; the pair takes that channel
+    back to the baseline's level: against the single it removes 60 U_c there, against the baseline none, and the
+    baseline's gap it explains beyond the single is nil."""
+    tgt = _target([1e-2] * 4)
+    base = _S(20, 5, 3, 100)
+    single = _cand("body_mode", _S(80, 5, 3, 10), -300)
+    undo = _cand("body_mode+suspension", _S(20, 5, 3, 10), -400)
+    t = pair_beyond_single(tgt, base, single, undo, DiagnoseOptions())
+    assert t["net_removed_over_u_val"] == pytest.approx(0.0) and not t["passes"]
+    real = _cand("body_mode+suspension", _S(2, 5, 3, 10), -400)   # below the baseline too: 18 U_c of its gap
+    t = pair_beyond_single(tgt, base, single, real, DiagnoseOptions())
+    assert t["net_removed_over_u_val"] == pytest.approx(18.0) and t["passes"]
 
