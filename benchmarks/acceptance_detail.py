@@ -4,11 +4,15 @@ after, and its term of the noise-floor statistic (0 when the change is within U_
 without that rule); then the pair's tests beyond its
 single (attribution.pair_beyond_single). docs/diagnosis.md, "Acceptance read against u_val".
 
-    python benchmarks/acceptance_detail.py OUT CASE [CASE ...]
+    python benchmarks/acceptance_detail.py OUT CASE [CASE ...] [--u-parts] [--inertia-sd S] [--cg-sd-in S]
+
+--u-parts adds each channel's U_c and its numerical, input and measurement parts (validation.Validation.energy);
+--inertia-sd and --cg-sd-in set the Monte Carlo's car body draws (0 0: the Monte Carlo before 79f2e44).
 
 OUT is a `railcrash gap-benchmark --generator independent --budget reduced` folder; its cache makes this quick.
 """
 import argparse
+from dataclasses import replace
 from pathlib import Path
 
 from drake_railcrash.cli.diagnose import budget_options
@@ -35,8 +39,12 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("out", type=Path)
     ap.add_argument("cases", nargs="+")
+    ap.add_argument("--u-parts", action="store_true")
+    ap.add_argument("--inertia-sd", type=float, default=DiagnoseOptions.inertia_sd)
+    ap.add_argument("--cg-sd-in", type=float, default=DiagnoseOptions.cg_sd_in)
     a = ap.parse_args(argv)
     opts = budget_options(DiagnoseOptions(eval_s=0.25, cache_dir=str(a.out / "cache"), report=False), "reduced")
+    opts = replace(opts, inertia_sd=a.inertia_sd, cg_sd_in=a.cg_sd_in)
     cases = {c["id"]: c for c in ind.benchmark_cases(3)}
     for cid in a.cases:
         g = _generated(a.out, cases[cid])
@@ -45,6 +53,10 @@ def main(argv=None):
                      source=g["test"])
         T, S0 = d.target, d.baseline["S"]
         print(f"{cid}: hidden {g['answer']['effect']}, verdict {d.verdict}")
+        if a.u_parts:
+            for k, e in d.validation["channel_energy"].items():
+                print(f"    {k}  U {e['total']:.4g} = numerical {e['numerical']:.3g} + input {e['input']:.3g} + "
+                      f"measurement {e['measurement']:.3g};  baseline S/U {S0[k] / e['total']:.2f}")
         for c in d.effects[:2]:
             _channels(T, S0, c)
         if d.pair is not None:

@@ -23,7 +23,7 @@ white in the 0-60 Hz band, and the weighing widened the intervals little.)
 
 What the intervals do not include: the model-form error. A model of the wrong form fits a biased parameter, and
 no likelihood of one test measures that bias (in the independent benchmark the truth lies inside the 95% interval
-in 3 of 21 right verdicts: benchmarks/independent_benchmark_flatwall.md). The intervals say how well this model's parameter
+in 3 of 21 right verdicts: benchmarks/independent_benchmark.md). The intervals say how well this model's parameter
 is determined by the test, which is what they are for: a flat side (one-sided interval), an interval much narrower
 or wider than the Gauss-Newton one.
 
