@@ -58,15 +58,17 @@ Pairs (from a joint grid, not from the two best singles): every pair of the `pai
 one's residual partner (the candidate that removes most of what the best leaves beyond u_val, residual_partner) is
 evaluated on the product of each effect's `pair_grid_levels` best coarse-grid points and its refined optimum, at the
 baseline's nuisance, and the `pair_refine` best pair points (points a longitudinal gap confounds after the others) are
-refined jointly with the nuisance; each pair optimum projected onto either of its effects (the other at its null) is a
-single-effect model too and replaces that single's fit when its BIC is lower. The best pair not confounded (else the
-best) becomes the verdict ("a+b") only if it passes every test a single must, and beats the best single (the accepted
-one, else the best by BIC: slack and damping together may each fail alone) by the BIC margin, removes beyond it more
-than u_val in some channel, at least `pair_extra_shrinkage` of what it leaves and at least `pair_min_share` (10%) of
-the baseline gap in the channels it explains, and net over all m channels more than the validation uncertainty of
-their sum (sum_c (S_c,single - S_c,pair) / U_c > sqrt(m)): a second cause must explain a material share of the gap, as
-a single one must, not polish a fit that already removed nearly all of it, nor trade a gain in one channel for losses
-in others (pair_beyond_single; `pair_beyond_single` in diagnosis.json).
+refined jointly with the nuisance (the partner's pairs apart, with as many of their own); each pair optimum projected
+onto either of its effects (the other at its null) is a single-effect model too and replaces that single's fit when
+its BIC is lower. The best pair not confounded (else the best) becomes the verdict ("a+b") only if it passes every
+test a single must, and beats the best single (the accepted one, else the best by BIC: slack and damping together may
+each fail alone) by the BIC margin and, counted from S_c,ref = min(S_c,single, S0_c) in each channel (undoing the
+single's own loss is no second cause), removes beyond it more than u_val in some channel, at least
+`pair_extra_shrinkage` of what it leaves and at least `pair_min_share` (10%) of the baseline gap in the channels it
+explains, and net over all m channels more than the validation uncertainty of their sum (sum_c (S_c,ref - S_c,pair) /
+U_c > sqrt(m)): a second cause must explain a material share of the gap, as a single one must, not polish a fit that
+already removed nearly all of it, nor trade a gain in one channel for losses in others (pair_beyond_single;
+`pair_beyond_single` in diagnosis.json).
 
 Nuisance at its bound: a fitted speed or mass scale within 5% of its bound is a warning (the nuisance absorbs a
 gap that may be model-form error); the candidates' grids and refinements then start from the stated conditions,
