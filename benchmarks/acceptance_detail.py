@@ -5,9 +5,11 @@ without that rule); then the pair's tests beyond its
 single (attribution.pair_beyond_single). docs/diagnosis.md, "Acceptance read against u_val".
 
     python benchmarks/acceptance_detail.py OUT CASE [CASE ...] [--u-parts] [--inertia-sd S] [--cg-sd-in S]
+        [--suspension-sd S]
 
 --u-parts adds each channel's U_c and its numerical, input and measurement parts (validation.Validation.energy);
---inertia-sd and --cg-sd-in set the Monte Carlo's car body draws (0 0: the Monte Carlo before 79f2e44).
+--inertia-sd and --cg-sd-in set the Monte Carlo's car body draws (0 0: the Monte Carlo before 79f2e44),
+--suspension-sd its suspension draws (0: before them).
 
 OUT is a `railcrash gap-benchmark --generator independent --budget reduced` folder; its cache makes this quick.
 """
@@ -27,7 +29,7 @@ from drake_railcrash.synthetic.independent_benchmark import _generated, stated_s
 def _channels(T, S0, c):
     print(f"  {c.name}: dBIC {c.criterion['delta_vs_baseline']:.1f}, noise statistic {c.noise_statistic:.4g} "
           f"(threshold {c.noise_threshold:.3g}), removes / u_val {c.removed_over_uval:.3g}, explained shrinkage "
-          f"{c.shrinkage_explained:.3f}")
+          f"{c.shrinkage_explained:.3f}; parameters {c.parameters}")
     for k in T.codes:
         var = T.noise[k] / T.n_eff[k] if T.noise[k] else None
         d = S0[k] - c.S[k]
@@ -42,9 +44,10 @@ def main(argv=None):
     ap.add_argument("--u-parts", action="store_true")
     ap.add_argument("--inertia-sd", type=float, default=DiagnoseOptions.inertia_sd)
     ap.add_argument("--cg-sd-in", type=float, default=DiagnoseOptions.cg_sd_in)
+    ap.add_argument("--suspension-sd", type=float, default=DiagnoseOptions.suspension_sd)
     a = ap.parse_args(argv)
     opts = budget_options(DiagnoseOptions(eval_s=0.25, cache_dir=str(a.out / "cache"), report=False), "reduced")
-    opts = replace(opts, inertia_sd=a.inertia_sd, cg_sd_in=a.cg_sd_in)
+    opts = replace(opts, inertia_sd=a.inertia_sd, cg_sd_in=a.cg_sd_in, suspension_sd=a.suspension_sd)
     cases = {c["id"]: c for c in ind.benchmark_cases(3)}
     for cid in a.cases:
         g = _generated(a.out, cases[cid])

@@ -67,6 +67,9 @@ def add_parsers(sub):
                         "test's ~1.5 at 2 sigma, thesis 3.2.4)")
     p.add_argument("--cg-sd-in", type=float, default=2.0,
                    help="car body CG height uncertainty (wall tests), 1 sigma, inches (thesis 3.2.4)")
+    p.add_argument("--suspension-sd", type=float, default=0.1,
+                   help="secondary suspension stiffness and damping uncertainty (wall tests), 1 sigma of the log of "
+                        "each scale (thesis 3.2: estimated values)")
     p.set_defaults(func=cmd_diagnose)
 
     s = sub.add_parser("synth", help="write a synthetic ISO-MME test: the model + one effect + nuisance")
@@ -154,6 +157,8 @@ def cmd_diagnose(args):
             raise InputError("--" + key.replace("_", "-"), key, "must be a fraction in [0, 0.5)")
     if not 0 <= args.inertia_sd <= 0.5:
         raise InputError("--inertia-sd", "inertia_sd", "must be a log-scale sigma in [0, 0.5]")
+    if not 0 <= args.suspension_sd <= 0.5:
+        raise InputError("--suspension-sd", "suspension_sd", "must be a log-scale sigma in [0, 0.5]")
     if not 0 <= args.cg_sd_in <= 12:
         raise InputError("--cg-sd-in", "cg_sd_in", "must be inches in [0, 12] (3 sigma within the +/-36 in shift)")
     if not 0 <= args.interval_level < 1:
@@ -165,6 +170,7 @@ def cmd_diagnose(args):
                                           validation=not args.no_validation, speed_sd=args.speed_sd,
                                           mass_sd=args.mass_sd, crush_sd=args.crush_sd,
                                           inertia_sd=args.inertia_sd, cg_sd_in=args.cg_sd_in,
+                                          suspension_sd=args.suspension_sd,
                                           interval_level=args.interval_level, fit_channels=args.fit_channels),
                           args.budget)
     if args.mc_samples is not None:

@@ -741,7 +741,9 @@ def _fit_pairs(scenario, grid_sc, effs, cands, grid_by, target, opts, ex, nz_uni
         best[key] = (units, S, b, n[3] + 1, f) if f < n[4] else (n[0], n[1], n[2], n[3] + 1, n[4])
     ranked = sorted(best.items(), key=lambda kv: (bool(driving_gap(target, S_base, kv[1][1])), kv[1][2]))
     with_partner = [kv for kv in ranked if partner is not None and partner.name in kv[0]]
-    ranked = [kv for kv in ranked if kv not in with_partner][:opts.pair_refine] + with_partner[:opts.pair_refine]
+    partner_keys = {kv[0] for kv in with_partner}
+    ranked = ([kv for kv in ranked if kv[0] not in partner_keys][:opts.pair_refine]
+              + with_partner[:opts.pair_refine])
     args, info = [], []
     for (n1, n2), (units, S, _, ng, _) in ranked:
         e1, e2 = by[n1], by[n2]

@@ -65,6 +65,16 @@ def crush_overrides(scenario, factors):
     return {k: _get(scenario, k) * x for k, x in zip(crush_keys(scenario), factors)}
 
 
+SUSPENSION_KEYS = ("suspension.vertical_stiffness_scale", "suspension.vertical_damping_scale",
+                   "suspension.lateral_stiffness_lbf_per_ft", "suspension.lateral_damping_lbf_s_per_ft")
+
+
+def suspension_overrides(scenario, factors):
+    """The secondary suspension's vertical and lateral stiffness and damping times their factors (SUSPENSION_KEYS
+    order; one suspension for every truck of the consist)."""
+    return {k: _get(scenario, k) * float(x) for k, x in zip(SUSPENSION_KEYS, factors)}
+
+
 def body_overrides(scenario, inertia_factors, cg_shifts_in):
     """Each car body's roll, pitch and yaw inertia scales times its factor and its CG height shifted by its
     inches (mass_sections order; sections without a car body, and zero changes, give no key)."""

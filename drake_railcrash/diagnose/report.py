@@ -93,11 +93,15 @@ def _scale(code, quantity=None):
 
 
 def _body_words(mc):
-    """The car body draws of a wall test's Monte Carlo, in words (none in results written before them)."""
-    if not mc.get("inertia_sd") and not mc.get("cg_sd_in"):
-        return ""
-    return (f"; wall tests: car body inertias {mc.get('inertia_sd', 0):g} in the log of their scale, CG height "
-            f"{mc.get('cg_sd_in', 0):g} in")
+    """The car body and suspension draws of a wall test's Monte Carlo, in words (none in results written before
+    them)."""
+    parts = []
+    if mc.get("inertia_sd") or mc.get("cg_sd_in"):
+        parts.append(f"car body inertias {mc.get('inertia_sd', 0):g} in the log of their scale, CG height "
+                     f"{mc.get('cg_sd_in', 0):g} in")
+    if mc.get("suspension_sd"):
+        parts.append(f"suspension stiffness and damping {mc['suspension_sd']:g} in the log of their scale")
+    return "; wall tests: " + ", ".join(parts) if parts else ""
 
 
 def _validation_html(v):

@@ -64,6 +64,7 @@ class DiagnoseOptions:
     crush_sd: float = 0.05
     inertia_sd: float = 0.2
     cg_sd_in: float = 2.0
+    suspension_sd: float = 0.1
     stations: str | None = None
     cache_dir: str | None = None
     report: bool = True

@@ -45,9 +45,13 @@ def input_samples(scenario, opts):
     normal (1 sigma: opts.speed_sd, mass_sd, crush_sd; truncated at 3 sigma) from a fixed seed; on the wall, each
     car body's roll, pitch and yaw inertias scaled together, log-normal (1 sigma of the log: opts.inertia_sd), and
     its CG height shifted (1 sigma: opts.cg_sd_in), from a second stream of the same seed (thesis 3.2.4: the shake
-    test put the inertias ~50% above the model's and the CG 0.3 to 7.3 in higher, too uncertain to adopt)."""
+    test put the inertias ~50% above the model's and the CG 0.3 to 7.3 in higher, too uncertain to adopt), and the
+    secondary suspension's vertical and lateral stiffness and damping each scaled, log-normal (1 sigma of the log:
+    opts.suspension_sd), from a third (thesis 3.2: the suspension values are estimates adapted from the truck's
+    data; Section 6.3 could not tune them against the test)."""
     rng = np.random.default_rng(opts.mc_seed)
     body_rng = np.random.default_rng([opts.mc_seed, 1])
+    susp_rng = np.random.default_rng([opts.mc_seed, 2])
     n_mass, n_crush = len(conditions.mass_sections(scenario)), len(conditions.crush_keys(scenario))
     wall = not scenario.collision.enabled
     out = []
@@ -61,6 +65,9 @@ def input_samples(scenario, opts):
             zb = np.clip(body_rng.standard_normal((n_mass, 2)), -3.0, 3.0)
             over.update(conditions.body_overrides(scenario, np.exp(opts.inertia_sd * zb[:, 0]),
                                                   opts.cg_sd_in * zb[:, 1]))
+            if opts.suspension_sd:
+                zs = np.clip(susp_rng.standard_normal(len(conditions.SUSPENSION_KEYS)), -3.0, 3.0)
+                over.update(conditions.suspension_overrides(scenario, np.exp(opts.suspension_sd * zs)))
         out.append(scenario.with_overrides(over, "validation Monte Carlo"))
     return out
 
@@ -180,6 +187,7 @@ class Validation:
                 "monte_carlo": {"samples": len(self.samples), "speed_sd": self.opts.speed_sd,
                                 "mass_sd": self.opts.mass_sd, "crush_sd": self.opts.crush_sd,
                                 "inertia_sd": self.opts.inertia_sd, "cg_sd_in": self.opts.cg_sd_in,
+                                "suspension_sd": self.opts.suspension_sd,
                                 "seed": self.opts.mc_seed},
                 "numerical": {"order": ORDER_P, "steps_s": "h and h/2"},
                 "bands_hz": [list(b) for b in BANDS_HZ], "phases": [list(p) for p in self.phases],
@@ -264,6 +272,7 @@ class QuantityValidation:
                 "monte_carlo": {"samples": len(self.samples), "speed_sd": self.opts.speed_sd,
                                 "mass_sd": self.opts.mass_sd, "crush_sd": self.opts.crush_sd,
                                 "inertia_sd": self.opts.inertia_sd, "cg_sd_in": self.opts.cg_sd_in,
+                                "suspension_sd": self.opts.suspension_sd,
                                 "seed": self.opts.mc_seed},
                 "numerical": {"order": ORDER_P, "steps_s": "h and h/2"}, "bands_hz": [], "phases": [],
                 "channel_energy": self.energy(),

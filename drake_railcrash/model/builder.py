@@ -227,8 +227,11 @@ class ConsistBuilder:
         wall_y = wall.contact_lateral
         dz, dy = sphere[2] - wall_z, sphere[1] - wall_y
         if x1 ** 2 <= dy ** 2 + dz ** 2:
-            raise InputError(p.scenario.source, "impact.sphere_height_ft",
-                             "sphere offset from the wall centre exceeds the radii")
+            key = ("impact.sphere_height_ft" if abs(dz) >= abs(dy) else
+                   "impact.sphere_lateral_ft")
+            raise InputError(p.scenario.source, key,
+                             f"sphere offset from the wall centre ({np.hypot(dy, dz) / u.FT:.3g} ft: lateral "
+                             f"{dy / u.FT:.3g}, vertical {dz / u.FT:.3g}) exceeds the radii ({x1 / u.FT:.3g} ft)")
         centre = np.array([sphere[0] + np.sqrt(x1 ** 2 - dy ** 2 - dz ** 2), wall_y, wall_z])
         out = [centre]
         for point in points[1:]:

@@ -89,3 +89,24 @@ def test_the_wall_monte_carlo_draws_each_car_bodys_inertias_and_cg_height(name):
         for c in cars:
             assert getattr(d, c).body_pitch_inertia_scale == getattr(sc, c).body_pitch_inertia_scale
             assert getattr(d, c).body_cg_shift_in == getattr(sc, c).body_cg_shift_in
+
+
+@pytest.mark.parametrize("name", ["single-car", "two-car"])
+def test_the_wall_monte_carlo_draws_the_suspension_apart_from_the_rest(name):
+    """Thesis 3.2: the suspension's stiffness and damping are estimates. Each of the four scales is log-normal at
+    suspension_sd, uncorrelated with the others; drawn from its own stream, so the speed, mass, crush and body draws
+    are those of a Monte Carlo without it, and suspension_sd = 0 leaves the suspension as stated."""
+    from drake_railcrash.diagnose.conditions import SUSPENSION_KEYS, _get
+    sc = load_scenario(name)
+    opts = DiagnoseOptions(mc_samples=60)
+    draws = input_samples(sc, opts)
+    logs = np.log([[_get(d, k) / _get(sc, k) for k in SUSPENSION_KEYS] for d in draws])
+    assert np.all(np.abs(logs) <= 3 * opts.suspension_sd + 1e-12)
+    assert np.all((0.7 * opts.suspension_sd < logs.std(axis=0)) & (logs.std(axis=0) < 1.3 * opts.suspension_sd))
+    assert np.max(np.abs(np.corrcoef(logs.T) - np.eye(len(SUSPENSION_KEYS)))) < 0.5
+    plain = input_samples(sc, DiagnoseOptions(mc_samples=60, suspension_sd=0.0))
+    for d, p in zip(draws, plain):
+        assert all(_get(p, k) == _get(sc, k) for k in SUSPENSION_KEYS)
+        assert p.consist.speed_mph == d.consist.speed_mph and p.car.total_mass_lbm == d.car.total_mass_lbm
+        assert p.car.body_pitch_inertia_scale == d.car.body_pitch_inertia_scale
+        assert p.crush.side_sill_scale == d.crush.side_sill_scale

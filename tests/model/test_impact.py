@@ -159,3 +159,18 @@ def test_an_eccentric_contact_on_the_flat_wall_pushes_straight_back():
     assert Mc == pytest.approx(-Fc[0] * d * u.FT, rel=1e-6)
     x1 = (100.0 + 0.5) * u.FT
     assert Fs[1] / -Fs[0] == pytest.approx(d * u.FT / x1, rel=1e-3)
+
+
+@pytest.mark.parametrize("key, value", [("impact.sphere_lateral_ft", 3.0), ("impact.sphere_height_ft", 13.0)])
+def test_a_sphere_beyond_the_wall_sphere_is_refused_naming_its_offset(key, value):
+    """On a 1-ft wall sphere (x1 = 1.5 ft) a coupler sphere 3 ft to the side, or ~9 ft above a wall at the
+    rest height, never meets it: the build refuses, naming the key whose offset is the larger."""
+    from drake_railcrash.config.scenario import load_scenario
+    from drake_railcrash.errors import InputError
+    from drake_railcrash.model.builder import make_consist_diagram
+    over = {"impact.wall_radius_ft": 1.0, key: value}
+    if key == "impact.sphere_height_ft":
+        over["impact.wall_follows_sphere"] = False
+    with pytest.raises(InputError) as e:
+        make_consist_diagram(load_scenario("single-car", over))
+    assert key in str(e.value) and "exceeds the radii" in str(e.value)
