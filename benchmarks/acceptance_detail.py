@@ -5,11 +5,12 @@ without that rule); then the pair's tests beyond its
 single (attribution.pair_beyond_single). docs/diagnosis.md, "Acceptance read against u_val".
 
     python benchmarks/acceptance_detail.py OUT CASE [CASE ...] [--u-parts] [--inertia-sd S] [--cg-sd-in S]
-        [--suspension-sd S]
+        [--suspension-sd S] [--rigid-band-hz F]
 
 --u-parts adds each channel's U_c and its numerical, input and measurement parts (validation.Validation.energy);
 --inertia-sd and --cg-sd-in set the Monte Carlo's car body draws (0 0: the Monte Carlo before 79f2e44),
---suspension-sd its suspension draws (0: before them).
+--suspension-sd its suspension draws (0: before them); --rigid-band-hz the lateral and vertical
+accelerations' band (signals.in_rigid_band; 0: off).
 
 OUT is a `railcrash gap-benchmark --generator independent --budget reduced` folder; its cache makes this quick.
 """
@@ -45,9 +46,11 @@ def main(argv=None):
     ap.add_argument("--inertia-sd", type=float, default=DiagnoseOptions.inertia_sd)
     ap.add_argument("--cg-sd-in", type=float, default=DiagnoseOptions.cg_sd_in)
     ap.add_argument("--suspension-sd", type=float, default=DiagnoseOptions.suspension_sd)
+    ap.add_argument("--rigid-band-hz", type=float, default=DiagnoseOptions.rigid_band_hz)
     a = ap.parse_args(argv)
     opts = budget_options(DiagnoseOptions(eval_s=0.25, cache_dir=str(a.out / "cache"), report=False), "reduced")
-    opts = replace(opts, inertia_sd=a.inertia_sd, cg_sd_in=a.cg_sd_in, suspension_sd=a.suspension_sd)
+    opts = replace(opts, inertia_sd=a.inertia_sd, cg_sd_in=a.cg_sd_in, suspension_sd=a.suspension_sd,
+                   rigid_band_hz=a.rigid_band_hz)
     cases = {c["id"]: c for c in ind.benchmark_cases(3)}
     for cid in a.cases:
         g = _generated(a.out, cases[cid])

@@ -19,6 +19,11 @@ FIT_HELP = ("channels each candidate's parameters are fitted on: all (default), 
             "(a modular fit: a model-form error in the other channels does not steer its parameters)")
 
 
+RIGID_HELP = ("compare the lateral and vertical accelerations below this frequency (Hz; 0, the default: in the "
+              "0-60 Hz band of every channel): the car body's elastic vibration in those records lies above the "
+              "rigid-body motion the response candidates model (thesis 6.3, Appendix B)")
+
+
 FIT_CHOICES = ("all", "acting")   # diagnose.signals.FIT_CHANNELS, not imported here so that the parser stays light
 
 
@@ -59,6 +64,7 @@ def add_parsers(sub):
     p.add_argument("--interval-level", type=float, default=0.95,
                    help="confidence of the verdict's likelihood-ratio parameter intervals (0: none)")
     p.add_argument("--fit-channels", choices=FIT_CHOICES, default="all", help=FIT_HELP)
+    p.add_argument("--rigid-band-hz", type=float, default=0.0, help=RIGID_HELP)
     p.add_argument("--speed-sd", type=float, default=0.01, help="stated impact speed uncertainty, 1 sigma, fraction")
     p.add_argument("--mass-sd", type=float, default=0.01, help="stated car mass uncertainty, 1 sigma, fraction")
     p.add_argument("--crush-sd", type=float, default=0.05, help="crush curve force uncertainty, 1 sigma, fraction")
@@ -101,9 +107,19 @@ def add_parsers(sub):
     b.add_argument("--serial", action="store_true")
     b.add_argument("--eval-s", type=float, default=0.3)
     b.add_argument("--fit-channels", choices=FIT_CHOICES, default="all", help=FIT_HELP)
+    b.add_argument("--rigid-band-hz", type=float, default=0.0, help=RIGID_HELP)
     b.add_argument("--resume", action="store_true",
                    help="diagnose only the cases missing from OUT/benchmark.partial.json (same settings)")
     b.set_defaults(func=cmd_benchmark)
+
+
+def _rigid_band(args):
+    from drake_railcrash.diagnose import DiagnoseOptions
+    top = DiagnoseOptions.band_hz
+    if not (args.rigid_band_hz == 0.0 or 0.0 < args.rigid_band_hz < top):
+        raise InputError("--rigid-band-hz", "rigid_band_hz", f"{args.rigid_band_hz:g}: 0 (off) or a frequency in "
+                         f"(0, {top:g}) Hz, below the band every channel is compared in")
+    return args.rigid_band_hz
 
 
 def _client(args, scratch):
@@ -171,7 +187,8 @@ def cmd_diagnose(args):
                                           mass_sd=args.mass_sd, crush_sd=args.crush_sd,
                                           inertia_sd=args.inertia_sd, cg_sd_in=args.cg_sd_in,
                                           suspension_sd=args.suspension_sd,
-                                          interval_level=args.interval_level, fit_channels=args.fit_channels),
+                                          interval_level=args.interval_level, fit_channels=args.fit_channels,
+                                          rigid_band_hz=_rigid_band(args)),
                           args.budget)
     if args.mc_samples is not None:
         opts = replace(opts, mc_samples=args.mc_samples)
@@ -245,7 +262,7 @@ def cmd_benchmark(args):
     from drake_railcrash.diagnose import DiagnoseOptions
     out = Path(args.out)
     opts = DiagnoseOptions(eval_s=args.eval_s, cache_dir=str(out / "cache"), report=False,
-                           fit_channels=args.fit_channels)
+                           fit_channels=args.fit_channels, rigid_band_hz=_rigid_band(args))
     opts = budget_options(opts, args.budget)
     log = lambda m: print(m, file=sys.stderr, flush=True)  # noqa: E731
     if args.generator == "model" and args.cases:

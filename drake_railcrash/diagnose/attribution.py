@@ -104,7 +104,8 @@ from drake_railcrash.diagnose import intervals as iv
 from drake_railcrash.errors import InputError
 from drake_railcrash.units import FT
 
-from drake_railcrash.diagnose.signals import FIT_CHANNELS, DiagnoseOptions, process_data, simulate_processed
+from drake_railcrash.diagnose.signals import (FIT_CHANNELS, DiagnoseOptions, channel_band_hz, process_data,
+                                              rigid_view, simulate_processed)
 from drake_railcrash.diagnose.stations import description_path, stations_of
 
 
@@ -123,7 +124,7 @@ class Target:
         if processed is not None:
             self.codes = list(processed.y)
             T = processed.t[-1]
-            self.n_eff = {c: max(2.0 * opts.band_hz * T, 1.0) for c in self.codes}
+            self.n_eff = {c: max(2.0 * channel_band_hz(c, opts) * T, 1.0) for c in self.codes}
             self.energy = {c: self.n_eff[c] * float(np.mean(processed.y[c] ** 2)) for c in self.codes}
             self.noise = {c: (self.n_eff[c] * processed.noise[c] if processed.noise.get(c) is not None else None)
                           for c in self.codes}
@@ -133,8 +134,8 @@ class Target:
 
     def simulate(self, scenario, changes, opts):
         """The simulation processed like this target: its channels, at its stations, its time zero."""
-        return simulate_processed(scenario, changes, opts, target_codes(self), stations=self.stations or None,
-                                  detect=self.detect)
+        return rigid_view(simulate_processed(scenario, changes, opts, target_codes(self),
+                                             stations=self.stations or None, detect=self.detect), opts)
 
     @property
     def kind(self):
@@ -634,7 +635,7 @@ def make_target(test, scenario, opts, stations=None):
         t = Target(quantities=test, opts=opts)
     else:
         from drake_railcrash.model.cars import truck_centres
-        p = process_data(test, opts)
+        p = rigid_view(process_data(test, opts), opts)
         desc = opts.stations or description_path(test.source)
         st = stations_of(list(p.y), test.source, stations if stations is not None else desc,
                          truck_centres(scenario))

@@ -8,7 +8,7 @@ import hashlib
 import io
 import json
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from fnmatch import fnmatchcase
 from pathlib import Path
 
@@ -65,6 +65,7 @@ class DiagnoseOptions:
     inertia_sd: float = 0.2
     cg_sd_in: float = 2.0
     suspension_sd: float = 0.1
+    rigid_band_hz: float = 0.0
     stations: str | None = None
     cache_dir: str | None = None
     report: bool = True
@@ -90,6 +91,34 @@ class ProcessedSignals:
 
 def _lowpass(x, rate, f, order):
     return sosfiltfilt(butter(order, f, fs=rate, output="sos"), x, padtype=None)
+
+
+def in_rigid_band(code, opts):
+    """Whether a channel is compared in the rigid-body band (opts.rigid_band_hz > 0): the lateral and vertical
+    accelerations, whose records carry the car body's elastic vibration above the rigid-body motion the response
+    candidates model (thesis 6.3: the lead car's vertical acceleration rang "after the elastic vibration died out";
+    Appendix B: filtered "to remove the high-frequency content while retaining the essential rigid body motion")."""
+    return 0.0 < opts.rigid_band_hz < opts.band_hz and code[12:14] == "AC" and code[14:15] in ("Y", "Z")
+
+
+def channel_band_hz(code, opts):
+    """The upper edge of the band a channel is compared in (Hz)."""
+    return opts.rigid_band_hz if in_rigid_band(code, opts) else opts.band_hz
+
+
+def rigid_view(p, opts):
+    """The processed signals with the rigid-band channels (in_rigid_band) low-passed again at opts.rigid_band_hz
+    (zero-phase, opts.band_order poles), their noise variance scaled by the bandwidth ratio (white noise); the
+    same signals when the band is off. Applied after the cache, to test and simulation alike."""
+    codes = [c for c in p.y if in_rigid_band(c, opts)]
+    if not codes:
+        return p
+    y, noise = dict(p.y), dict(p.noise)
+    for c in codes:
+        y[c] = _lowpass(np.asarray(p.y[c], float), opts.rate_hz, opts.rigid_band_hz, opts.band_order)
+        if noise.get(c) is not None:
+            noise[c] = noise[c] * opts.rigid_band_hz / opts.band_hz
+    return replace(p, y=y, noise=noise)
 
 
 def detection_base(chans, source=None):

@@ -25,6 +25,7 @@ import numpy as np
 
 from drake_railcrash import units as u
 from drake_railcrash.diagnose import conditions
+from drake_railcrash.diagnose.signals import channel_band_hz
 
 BANDS_HZ = ((0.0, 5.0), (5.0, 20.0), (20.0, 60.0))
 ORDER_P = 1
@@ -155,7 +156,8 @@ class Validation:
                     continue
                 for j, (lo, hi) in enumerate(BANDS_HZ):
                     e = math.sqrt(float(np.mean(rb[j][m] ** 2)))
-                    ud2 = self.u_d[c] ** 2 * (hi - lo) / self.opts.band_hz
+                    top = channel_band_hz(c, self.opts)
+                    ud2 = self.u_d[c] ** 2 * max(min(hi, top) - lo, 0.0) / top
                     uv = math.sqrt(float(np.mean(nb[j][m] ** 2 + ib[j][m] ** 2)) + ud2)
                     rows.append({"phase": label, "t1_s": t1, "t2_s": t2, "band_hz": [lo, hi], "E_rms": e,
                                  "u_val_rms": uv, "ratio": e / uv if uv > 0 else None})

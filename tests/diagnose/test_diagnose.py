@@ -112,6 +112,13 @@ def test_cli_errors_name_file_and_field(tmp_path, capsys):
                  "--out", str(tmp_path / "iv")]) == 2
     assert "--interval-level" in capsys.readouterr().err
     assert not (tmp_path / "iv").exists()
+    for flag, value in (("--rigid-band-hz", "60"), ("--rigid-band-hz", "-5"), ("--suspension-sd", "0.9")):
+        assert main(["diagnose", "single-car", "--scenario", "single-car", flag, value, "--serial",
+                     "--out", str(tmp_path / "rb")]) == 2
+        assert flag in capsys.readouterr().err
+        assert not (tmp_path / "rb").exists()
+    assert main(["gap-benchmark", "--rigid-band-hz", "75", "--out", str(tmp_path / "gb")]) == 2
+    assert "--rigid-band-hz" in capsys.readouterr().err and not (tmp_path / "gb").exists()
 
 
 def test_synth_cli_writes_an_isomme_test_and_its_answer(tmp_path):
