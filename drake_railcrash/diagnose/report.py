@@ -166,7 +166,7 @@ def html_report(d, overlay_png=None):
              f"<p>test {e(d.test_source)}; scenario {e(d.scenario.name)}; {e(d.target.kind)}; baseline gap "
              f"{d.baseline['gap']:.4g} (mean over channels of residual energy above the noise floor / test energy, "
              f"0-{d.options.band_hz:g} Hz" + (f", lateral and vertical accelerations 0-{d.options.rigid_band_hz:g} Hz"
-                                               if getattr(d.options, "rigid_band_hz", 0.0) else "")
+                                               if d.options.rigid_band_hz else "")
              + f", 0-{d.options.eval_s:g} s).</p>",
              "<h2>Candidates (best first; then the pairs)</h2>" + table(
                  ["effect", "fitted parameters &plusmn; 1 sd", "in shared units", "gap before", "gap after",

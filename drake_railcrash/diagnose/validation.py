@@ -150,13 +150,13 @@ class Validation:
             ib = np.std(sb, axis=0, ddof=1) if len(self.samples) > 1 else np.zeros_like(rb)
             rows = []
             t = self.target.p.t
+            top = channel_band_hz(c, self.opts)
             for label, t1, t2 in self.phases:
                 m = (t >= t1) & (t < t2 + 1e-12)
                 if not m.any():
                     continue
                 for j, (lo, hi) in enumerate(BANDS_HZ):
                     e = math.sqrt(float(np.mean(rb[j][m] ** 2)))
-                    top = channel_band_hz(c, self.opts)
                     ud2 = self.u_d[c] ** 2 * max(min(hi, top) - lo, 0.0) / top
                     uv = math.sqrt(float(np.mean(nb[j][m] ** 2 + ib[j][m] ** 2)) + ud2)
                     rows.append({"phase": label, "t1_s": t1, "t2_s": t2, "band_hz": [lo, hi], "E_rms": e,
