@@ -110,7 +110,7 @@ class Impact:
     wall_follows_sphere: bool = f(True, doc="wall sphere centre at the coupler sphere's height: the wall acts as a "
                                   "flat plane whatever the contact height (Section 4.2)")
     wall_height_ft: float = f(3.725, lo=-100.0, hi=100.0, doc="wall sphere centre above rail, if not following")
-    friction: float = f(0.0, lo=0.0, hi=2.0, doc="wall friction coefficient (tangential, regularised)")
+    friction: float = f(0.0, lo=0.0, hi=2.0, doc="wall friction coefficient (Coulomb, sticking: model.forces.wall_impact)")
 
 
 @dataclass

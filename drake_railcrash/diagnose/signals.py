@@ -194,13 +194,16 @@ def _model_digest():
 
 
 def _cache_key(scenario, opts, codes, stations=None, detect=None):
+    """The cache key of one simulation: the resolved scenario, the processing, the model files and the version of
+    any force law whose form changed since its runs were cached (wall friction: the sticking bond, v2)."""
     d = scenario.to_dict()
     d.pop("name", None)
     d.pop("description", None)
     proc = {k: v for k, v in asdict(opts).items() if k in ("eval_s", "sim_margin_s", "rate_hz", "grid_rate_hz",
                                                             "band_hz", "band_order", "threshold_g")}
     curves = hashlib.sha1(b"".join(p.read_bytes() for p in scenario.input_files())).hexdigest()
-    blob = json.dumps({"scenario": d, "proc": proc, "codes": sorted(codes or []), "v": 4,
+    laws = {"wall_friction": 2} if scenario.impact.friction else {}
+    blob = json.dumps({"scenario": d, "proc": proc, "codes": sorted(codes or []), "v": 4, **laws,
                        "stations": sorted((stations or {}).items()), "detect": detect, "model": _model_digest(),
                        "curves": curves}, sort_keys=True)
     return hashlib.sha1(blob.encode()).hexdigest()

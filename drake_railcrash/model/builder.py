@@ -147,9 +147,11 @@ class ConsistBuilder:
         frames = [plant.GetFrameByName(s.frame, p.instances[0]) for s in self.impact.spheres]
         self.wall_centres = self._wall_centres(frames)
         self.wall_centre = self.wall_centres[0]
+        masses = self._tangential_masses(frames) if any(s.friction for s in self.impact.spheres) else None
         order = {"crush": own["crush"],
                  "impact": (WallImpact(plant, self.impact.spheres, frames, self.wall_centres,
-                                       prm.simulation.time_step), "wall_impact")}
+                                       prm.simulation.time_step, masses,
+                                       prm.simulation.time_step or prm.simulation.max_step), "wall_impact")}
         order.update({k: own[k] for k in ("suspension", "wheel_rail", "coupler", "end_contact") if k in own})
         if prm.perturbation.vertical_force_factor != 0.0:
             lift = DraftSillLift(plant, plant.GetFrameByName("coupler_front", p.instances[0]),
@@ -209,6 +211,28 @@ class ConsistBuilder:
                 plant.SetFreeBodyPose(pc, body, RigidTransform(X.rotation(), X.translation() + [car.x0, 0, 0]))
         static_equilibrium(plant, pc, forces, p.cars[0].body)
         return plant.GetPositions(pc).copy()
+
+    def _tangential_masses(self, frames):
+        """Each wall sphere's apparent mass (2 x 2, kg) for a force in the wall plane (world y, z) at rest,
+        (J M^-1 J^T)^-1 with J its centre's y, z velocity rows: what the wall friction's bond holds."""
+        from drake_railcrash.model.kinematics import PointSet
+        p = self.parts
+        plant = p.plant
+        pc = plant.CreateDefaultContext()
+        apply_inertias(p.inertias, pc)
+        plant.SetPositions(pc, self.x_rest)
+        m_inv = np.linalg.inv(plant.CalcMassMatrix(pc))
+        spheres = self.impact.spheres
+        points = PointSet(plant, frames, [s.offset for s in spheres])
+        points.kinematics(np.concatenate([self.x_rest, np.zeros(plant.num_velocities())]).tolist())
+        out = []
+        for j in range(len(spheres)):
+            rows = []
+            for axis in ((0.0, 1.0, 0.0), (0.0, 0.0, 1.0)):
+                rows.append(points.forces([axis if i == j else (0.0, 0.0, 0.0) for i in range(len(spheres))]))
+            jac = np.array(rows)
+            out.append(np.linalg.inv(jac @ m_inv @ jac.T))
+        return out
 
     def _wall_centres(self, frames):
         """Each sphere's wall sphere centre. The coupler's is placed `gap` ahead of the coupler sphere at rest: at
