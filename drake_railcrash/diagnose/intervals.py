@@ -21,11 +21,11 @@ shape with far fewer independent samples, and counting it as white would make th
 noise. (In the independent benchmark the residuals' counts are mostly 20 to 30 of 30 per channel: they are nearly
 white in the 0-60 Hz band, and the weighing widened the intervals little.)
 
-What the intervals do not include: the model-form error. A model of the wrong form fits a biased parameter, and
-no likelihood of one test measures that bias (in the independent benchmark the truth lies inside the 95% interval
-in 3 of 21 right verdicts: benchmarks/independent_benchmark.md). The intervals say how well this model's parameter
-is determined by the test, which is what they are for: a flat side (one-sided interval), an interval much narrower
-or wider than the Gauss-Newton one.
+What the intervals do not include: the model-form error. A model of the wrong form fits a biased parameter, and no
+likelihood of one test measures that bias (in the independent benchmark the truth lies inside the 95% interval in 6
+of 21 right verdicts, three of them wall frictions bounded on one side only: benchmarks/independent_benchmark.md).
+The intervals say how well this model's parameter is determined by the test, which is what they are for: a flat side
+(one-sided interval), an interval much narrower or wider than the Gauss-Newton one.
 
 The interval of a shared-form parameter (Effect.shared: the units both forms of an effect define) is the range of
 its values at every parameter's interval ends and at the fit, open on a side whose extreme comes from an open end.
