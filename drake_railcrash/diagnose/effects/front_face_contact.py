@@ -9,17 +9,20 @@ from drake_railcrash.diagnose.effects.base import Effect, Parameter, wall_model
 def _overrides(p, sc):
     if p["pushback_force_lbf"] is None:
         return {"front_face.enabled": False}
-    return {"front_face.enabled": True, "front_face.pushback_force_lbf": p["pushback_force_lbf"]}
+    return {"front_face.enabled": True, "front_face.pushback_force_lbf": p["pushback_force_lbf"],
+            "front_face.height_ft": p["face_height_ft"]}
 
 
 EFFECT = Effect(
     name="front_face_contact",
     description="coupler push-back and a face contact on the end plate, engaging after the coupler's protrusion",
     parameters=(Parameter("pushback_force_lbf", 2.0e4, 2.0e6, None, log=True,
-                          doc="force at which the coupler pushes back: sets the split between coupler and face"),),
+                          doc="force at which the coupler pushes back: sets the split between coupler and face"),
+                Parameter("face_height_ft", 5.0, 10.0, None, default=7.725,
+                          doc="face contact's height above the rail: where the end face first meets the wall")),
     overrides=_overrides,
     changes="front_face.enabled, front_face.pushback_force_lbf",
     thesis="4.2, 5.3, 7.2: the contact point moves from the coupler to the front face",
-    shared=lambda p, sc: {"pushback_force_lbf": p["pushback_force_lbf"]},
+    shared=lambda p, sc: {"pushback_force_lbf": p["pushback_force_lbf"], "face_height_ft": p["face_height_ft"]},
     applies=wall_model,
 )
