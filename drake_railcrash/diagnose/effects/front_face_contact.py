@@ -2,6 +2,8 @@
 the middle of the end face, meets the wall once the coupler has pushed back by its protrusion; its force goes through
 the crush springs (thesis 4.2, 5.3, 7.2: in the tests the cars pitched down while the coupler was in contact and up
 once the face met the wall; the lead end rose 6 in, about 1 in in the model, whose only contact is at the coupler).
+The face's height is fitted too: the thesis places it only "approximately in the middle of the front face" (4.2),
+and where an end face first meets a wall is the structure's (collision posts, anticlimber), not a stated number.
 Null (None): the coupler sphere alone, welded to the end plate."""
 from drake_railcrash.diagnose.effects.base import Effect, Parameter, wall_model
 
@@ -21,7 +23,7 @@ EFFECT = Effect(
                 Parameter("face_height_ft", 5.0, 10.0, None, default=7.725,
                           doc="face contact's height above the rail: where the end face first meets the wall")),
     overrides=_overrides,
-    changes="front_face.enabled, front_face.pushback_force_lbf",
+    changes="front_face.enabled, front_face.pushback_force_lbf, front_face.height_ft",
     thesis="4.2, 5.3, 7.2: the contact point moves from the coupler to the front face",
     shared=lambda p, sc: {"pushback_force_lbf": p["pushback_force_lbf"], "face_height_ft": p["face_height_ft"]},
     applies=wall_model,
