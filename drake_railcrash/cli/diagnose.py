@@ -219,6 +219,8 @@ def format_diagnosis(d):
     if best is not None and best.intervals:
         lines.append(f"  {100 * best.intervals['level']:g}% intervals ({best.intervals['method']}): "
                      + "; ".join(iv_words(k, x) for k, x in best.intervals["parameters"].items()))
+    if d.module_check and not d.module_check["conflict"]:
+        lines.append(f"  module check: {d.module_check['words']}")
     for w in d.warnings:
         lines.append(f"  warning: {w}")
     if d.unexplained:

@@ -84,6 +84,12 @@ channels (a vertical response to the force that differs from the test's) then do
 feedback from a misspecified module (Liu, Bayarri and Berger, Modularization in Bayesian analysis, with emphasis on
 analysis of computer models, Bayesian Analysis 4(1), 2009). Pairs: the union of their effects' directions.
 
+Module check (diagnose.module_conflict): the verdict of an effect that acts through some directions only is refitted
+on their channels alone (from its fit, with the nuisance); if those channels reject the all-channel parameters
+(likelihood ratio above chi2_k at interval_level), the other channels' response differs in form from the test's,
+and a warning says so with both parameter sets (`module_check` in diagnosis.json). The verdict and its parameters
+are the all-channel fit's.
+
 A quantities-only test (published_tests: peak and mean force, crush, recovery, rise, SIVs, ...) is diagnosed the
 same way with the residual vector (sim - test) / tolerance of its quantities (a known variance: -2 ln L = sum r^2).
 This module never sees how a test was made: synthetic tests come from synth_generator, which it does not import.
@@ -101,6 +107,7 @@ from scipy.stats import chi2
 from drake_railcrash.diagnose import conditions
 from drake_railcrash.diagnose import effects as fx
 from drake_railcrash.diagnose import intervals as iv
+from drake_railcrash.diagnose import module_conflict as mc
 from drake_railcrash.errors import InputError
 from drake_railcrash.units import FT
 
@@ -573,6 +580,7 @@ class Diagnosis:
     warnings: list = field(default_factory=list)
     unexplained: dict | None = None
     pair_test: dict | None = None
+    module_check: dict | None = None
 
     def best(self):
         if self.verdict == "none":
@@ -619,6 +627,7 @@ class Diagnosis:
             "stations_ft": {c: x / FT for c, x in t.stations.items()},
             "validation": self.validation,
             "unexplained": self.unexplained,
+            "module_check": self.module_check,
             "warnings": self.warnings,
             "options": {k: v for k, v in asdict(self.options).items() if k != "cache_dir"},
             "timing": self.timing,
@@ -885,6 +894,16 @@ def diagnose(test, scenario, effect_names=None, options: DiagnoseOptions | None 
             best.intervals = iv.intervals(best, probes, energies, target, target.scenario, opts.interval_level,
                                           counts)
             n_probe = len(probes) + 1
+        codes_x = mc.applies(d.best(), target, opts, fit_codes)
+        if codes_x:
+            say("the verdict refitted on the channels it acts through")
+            refit = ex.map(refine_task, [mc.refit_args(d.best(), scenario, target, opts, _spacing,
+                                                       nuisance_unit)])[0]
+            d.module_check = mc.conflict(d.best(), refit, codes_x, target, opts.interval_level or 0.95)
+            d.module_check["words"] = mc.words(d.verdict, d.module_check)
+            n_probe += d.module_check["simulations"]
+            if d.module_check["conflict"]:
+                warnings.append(d.module_check["words"])
     d.warnings = warnings
     if val is not None:
         sims = {"baseline": val.base}

@@ -186,6 +186,8 @@ def html_report(d, overlay_png=None):
                      f"{100 * d.options.pair_min_share:g}%), {rem} u<sub>val</sub> in its best channel (more than "
                      f"1) and {net} u<sub>val</sub> net over all channels (more than {pt['net_threshold']:.3g}): "
                      f"{'a second cause' if pt['passes'] else 'not a second cause'}.</p>")
+    if d.module_check:
+        parts.append(f"<h2>The verdict on the channels it acts through</h2><p>{e(d.module_check['words'])}</p>")
     if d.warnings:
         parts.append("<h2>Warnings</h2><ul>" + "".join(f"<li>{e(w)}</li>" for w in d.warnings) + "</ul>")
     if d.unexplained:

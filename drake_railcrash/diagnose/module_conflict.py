@@ -1,0 +1,89 @@
+"""The verdict refitted on the channels of the directions it acts through, against its all-channel fit: a
+model-form error in the other channels made explicit (issue 15, item 3).
+
+An effect that acts through the collision force (Effect.acts_on "X": strain rate, coupler slack and damping, the
+elastic body) is fitted by default on every channel (attribution, "Fit"). Where the model's response in the other
+directions differs in form from the test's (the vertical and pitch response to one wall force: docs/diagnosis.md),
+those channels pull the force's parameters, and the all-channel optimum is a compromise between channels that
+disagree. The check refits the verdict's effects and the measurement nuisance on the acting channels alone, from
+the verdict's fit (attribution.refine_task under fit_channels 'acting'), and reports both parameter sets and
+
+    D_acting = -2 ln L_acting(all-channel fit) - (-2 ln L_acting(own fit)),
+
+the likelihood-ratio statistic by which the acting channels alone reject the all-channel parameters (-2 ln L as
+the ranking's, sum_c n_c ln S_c over those channels; chi-square with k, the effects' parameter count, if the model
+were of the test's form), and D_other, what the other channels lose at the acting channels' parameters. D_acting
+above chi2_k(interval_level) is a conflict between the two modules of the likelihood, the diagnostic of a
+misspecified one ("cut" feedback: Liu, Bayarri and Berger, Modularization in Bayesian analysis, with emphasis on
+analysis of computer models, Bayesian Analysis 4(1), 2009): it is a warning, and the acting channels' values are
+the collision force's own. The verdict, its ranking and the reported parameters stay the all-channel fit's.
+"""
+from __future__ import annotations
+
+import numpy as np
+from scipy.stats import chi2
+
+from drake_railcrash.diagnose import effects as fx
+
+
+def applies(best, target, opts, fit_codes):
+    """The acting channels of the verdict `best` when the check applies (time histories, the default all-channel
+    fit, every effect naming its directions, and other channels beside them), else None."""
+    if best is None or target.p is None or opts.fit_channels != "all":
+        return None
+    from dataclasses import replace
+    codes = fit_codes(target, [fx.get(n) for n in best.changes], replace(opts, fit_channels="acting"))
+    if not codes or set(codes) == set(target.codes):
+        return None
+    return codes
+
+
+def conflict(best, refit, codes, target, level):
+    """The check's record from the verdict `best` (an attribution.Candidate) and its refit on `codes` (a
+    refine_task dict): both parameter sets, their shared forms, D_acting, its threshold, D_other, the verdict."""
+    others = [c for c in target.codes if c not in codes]
+    d_act = target.neg2loglik(best.S, codes) - target.neg2loglik(refit["S"], codes)
+    d_oth = target.neg2loglik(refit["S"], others) - target.neg2loglik(best.S, others)
+    k = sum(len(fx.get(n).parameters) for n in best.changes)
+    thr = float(chi2.ppf(level, k))
+    pair = len(best.changes) > 1
+    params, shared = {}, {}
+    for n, p in refit["changes"].items():
+        e = fx.get(n)
+        sp = e.shared_parameters(p, target.scenario) if target.scenario is not None else {}
+        params.update({f"{n}.{kk}" if pair else kk: v for kk, v in p.items()})
+        shared.update({f"{n}.{kk}" if pair else kk: v for kk, v in sp.items()})
+    return {"channels": list(codes), "parameters": params, "shared_parameters": shared,
+            "all_channel_parameters": dict(best.parameters), "all_channel_shared_parameters": dict(best.shared),
+            "nuisance": dict(refit.get("nuisance") or {}), "d_acting": float(max(d_act, 0.0)),
+            "threshold": thr, "level": level, "d_other": float(d_oth), "conflict": bool(d_act > thr),
+            "simulations": int(refit["nfev"])}
+
+
+def words(name, rec):
+    """The check in a sentence (a warning when the modules conflict)."""
+    def fmt(d):
+        return ", ".join(f"{k} = {v:.4g}" for k, v in d.items())
+    own = fmt(rec["shared_parameters"] or rec["parameters"])
+    full = fmt(rec["all_channel_shared_parameters"] or rec["all_channel_parameters"])
+    dirs = "".join(sorted({c[14:15] for c in rec["channels"]}))
+    if rec["conflict"]:
+        return (f"{name}: the {dirs} channels alone reject the all-channel parameters (likelihood ratio "
+                f"{rec['d_acting']:.1f} > {rec['threshold']:.1f}, {100 * rec['level']:g}%): fitted on them, "
+                f"{own}; on all channels, {full}. The other channels pull the parameters (they lose "
+                f"{rec['d_other']:.1f} at the {dirs} channels' values): the model's response there differs in "
+                "form from the test's (model-form error), and the values the effect's own channels give are the "
+                "ones to use for it")
+    return (f"{name}: fitted on the {dirs} channels alone, {own} (all channels: {full}; likelihood ratio "
+            f"{rec['d_acting']:.1f} <= {rec['threshold']:.1f}): the channels agree")
+
+
+def refit_args(best, scenario, target, opts, spacing_of, nuisance_unit):
+    """refine_task's arguments for the refit: from the verdict's fit (effects' unit coordinates, then the
+    nuisance's), one grid spacing around it, on the acting channels."""
+    from dataclasses import replace
+    names = list(best.changes)
+    u = [x for n in names for x in fx.get(n).to_unit(best.changes[n])] + list(nuisance_unit(opts, best.nuisance))
+    sp = np.concatenate([spacing_of(fx.get(n)) for n in names] + [np.ones(len(u) - sum(
+        len(fx.get(n).parameters) for n in names))])
+    return (scenario, names, u, target, replace(opts, fit_channels="acting"), best.S, sp)

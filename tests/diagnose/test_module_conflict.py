@@ -1,0 +1,97 @@
+"""The module check (diagnose.module_conflict): the verdict refitted on the channels it acts through, and the
+likelihood ratio by which those channels reject the all-channel fit.
+
+Analytic cases, as in test_modular_fit: the test's X channel is the model's at the true strain-rate increase; its Z
+channel is the vertical response to the same force, either of the model's own form (the check must find no
+conflict and the same increase) or at half the model's gain (a wrong vertical form: the all-channel fit is pulled
+off the truth, the X channels reject it, and their own fit is the truth)."""
+from dataclasses import replace
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from drake_railcrash.diagnose import DiagnoseOptions
+from drake_railcrash.diagnose import effects as fx
+from drake_railcrash.diagnose import module_conflict as mc
+from drake_railcrash.diagnose.attribution import (
+    Target,
+    fit_codes,
+    nuisance_unit,
+    refine_task,
+)
+from drake_railcrash.diagnose.signals import ProcessedSignals
+
+X, Z = "10VEHCFR0000ACX", "10VEHCFR0000ACZ"
+TRUE_INCREASE = 0.36
+EFF = "strain_rate_crush"
+
+
+def _increase(changes):
+    p = changes[EFF]
+    return p["rate_coefficient"] * 3.0 ** p["rate_exponent"]
+
+
+def _target(opts, z_gain):
+    t = np.arange(250) * 1e-3
+    rng = np.random.default_rng(0)
+    fx_shape, fz_shape = np.sin(np.pi * t / 0.25), np.sin(2 * np.pi * t / 0.25)
+    y = {X: (1 + TRUE_INCREASE) * fx_shape + 1e-3 * rng.normal(size=t.size),
+         Z: z_gain * (1 + TRUE_INCREASE) * fz_shape + 1e-3 * rng.normal(size=t.size)}
+    target = Target(processed=ProcessedSignals(t=t, y=y, noise={X: 1e-6, Z: 1e-6}, t0=0.0), opts=opts)
+
+    def simulate(scenario, changes, _opts):
+        g = 1 + _increase(changes)
+        return SimpleNamespace(y={X: g * fx_shape, Z: g * fz_shape})
+    target.simulate = simulate
+    return target
+
+
+def _check(z_gain):
+    opts = replace(DiagnoseOptions(), nuisance=False, max_nfev=40)
+    target = _target(opts, z_gain)
+    eff = fx.get(EFF)
+    start = list(eff.to_unit({"rate_coefficient": 0.05, "rate_exponent": 1.0}))
+    S_ref = target.energies(target.simulate(None, {EFF: eff.from_unit(start)}, opts))
+    f = refine_task(None, [EFF], start, target, opts, S_ref, np.ones(2))
+    best = SimpleNamespace(changes=f["changes"], S=f["S"], parameters=dict(f["changes"][EFF]), shared={},
+                           nuisance={})
+    codes = mc.applies(best, target, opts, fit_codes)
+    args = mc.refit_args(best, None, target, replace(opts, max_nfev=40), lambda e: np.ones(2), nuisance_unit)
+    refit = refine_task(*args)
+    return best, refit, codes, target, mc.conflict(best, refit, codes, target, 0.95)
+
+
+def test_a_wrong_vertical_form_is_a_conflict_and_the_acting_channels_give_the_truth():
+    best, refit, codes, target, rec = _check(0.5)
+    assert codes == [X]
+    assert _increase(best.changes) < 0.8 * TRUE_INCREASE
+    assert _increase(refit["changes"]) == pytest.approx(TRUE_INCREASE, rel=0.02)
+    assert rec["conflict"] and rec["d_acting"] > 10 * rec["threshold"]
+    assert rec["d_other"] > 0
+    assert rec["d_acting"] == pytest.approx(target.neg2loglik(best.S, [X]) - target.neg2loglik(refit["S"], [X]))
+    assert rec["threshold"] == pytest.approx(5.991, abs=1e-3)
+    assert "reject" in mc.words(EFF, rec) and "model-form" in mc.words(EFF, rec)
+
+
+def test_the_models_own_form_is_no_conflict():
+    best, refit, _, _, rec = _check(1.0)
+    assert _increase(best.changes) == pytest.approx(TRUE_INCREASE, rel=0.02)
+    assert _increase(refit["changes"]) == pytest.approx(_increase(best.changes), rel=0.02)
+    assert not rec["conflict"] and rec["d_acting"] <= rec["threshold"]
+    assert "agree" in mc.words(EFF, rec)
+
+
+def test_the_check_needs_named_directions_and_other_channels():
+    opts = replace(DiagnoseOptions(), nuisance=False)
+    target = _target(opts, 1.0)
+    def cand(*names):
+        return SimpleNamespace(changes={n: {} for n in names})
+    assert mc.applies(cand(EFF), target, opts, fit_codes) == [X]
+    assert mc.applies(cand(EFF, "coupler_slack"), target, opts, fit_codes) == [X]
+    assert mc.applies(cand("suspension_tuning"), target, opts, fit_codes) is None
+    assert mc.applies(cand(EFF), target, replace(opts, fit_channels="acting"), fit_codes) is None
+    assert mc.applies(None, target, opts, fit_codes) is None
+    only_x = _target(opts, 1.0)
+    only_x.codes = [X]
+    assert mc.applies(cand(EFF), only_x, opts, fit_codes) is None
