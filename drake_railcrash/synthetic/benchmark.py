@@ -143,7 +143,11 @@ def run_benchmark(out_dir, seeds=5, effect_names=None, options=None, client=None
                                  "mass_factor": a["nuisance"]["mass_factor"]},
                "ranking": [(c.name, c.criterion["delta_vs_baseline"], c.shrinkage) for c in d.effects],
                "gap_before": d.baseline["gap"], "shrinkage": best.shrinkage if best else 0.0,
-               "holdout": d.holdout, "seconds": time.perf_counter() - t1, "simulations": d.timing["simulations"]}
+               "holdout": d.holdout, "seconds": time.perf_counter() - t1, "simulations": d.timing["simulations"],
+               "module_conflict": d.module_check["conflict"] if d.module_check else None}
+        if fitted and d.module_check:
+            own = d.module_check["parameters"]
+            row["primary_error_acting"] = _primary_error(a, own, sc, _relative_errors(a, own))[1]
         rows.append(row)
         _write_partial(out, config, rows)
         log(f"{g['case']:24s} truth {a['effect']:20s} verdict {d.verdict:20s} "
@@ -198,6 +202,9 @@ def score(rows):
         "median_holdout_shrinkage": statistics.median(hs) if hs else None,
         "median_holdout_shrinkage_correct": statistics.median(hs_ok) if hs_ok else None,
         "n_effect_cases": len(eff), "n_none_cases": len(nones),
+        "module_conflicts": _share([r.get("module_conflict") for r in rows]),
+        "parameter_within_25pct_acting": _share([r["primary_error_acting"] <= 0.25 for r in correct
+                                                 if r.get("primary_error_acting") is not None]),
     }
 
 
@@ -219,7 +226,13 @@ def format_markdown(result):
                  if result.get("parameter_in_interval") else "-") + " | |"),
              f"| median held-out gap shrinkage (effect cases) | {pct(result['median_holdout_shrinkage'])} | >= 70% |",
              f"| median held-out gap shrinkage (correct cases) | "
-             f"{pct(result['median_holdout_shrinkage_correct'])} | |", "",
+             f"{pct(result['median_holdout_shrinkage_correct'])} | |",
+             *([(f"| verdicts whose acting channels reject the all-channel fit (module check) | "
+                 f"{result['module_conflicts'][0]} of {result['module_conflicts'][1]} | |")]
+               if result.get("module_conflicts") else []),
+             *([(f"| primary parameter within 25%, refitted on the acting channels (checked correct cases) | "
+                 f"{result['parameter_within_25pct_acting'][0]} of {result['parameter_within_25pct_acting'][1]} | |")]
+               if result.get("parameter_within_25pct_acting") else []), "",
              "Confusion matrix (rows: hidden effect, columns: verdict):", ""]
     labels = result["labels"]
     lines.append("| hidden \\ verdict | " + " | ".join(labels) + " |")

@@ -101,11 +101,14 @@ def diagnose_case(g, options, client=None, candidates=None):
            "shrinkage_explained": best.shrinkage_explained if best else 0.0,
            "explained_channels": best.explained_channels if best else [],
            "nuisance_fitted": d.baseline.get("nuisance"), "warnings": d.warnings,
-           "unexplained": d.unexplained, "holdout": d.holdout,
+           "unexplained": d.unexplained, "holdout": d.holdout, "module_check": d.module_check,
            "seconds": time.perf_counter() - t1, "simulations": d.timing["simulations"]}
     if a["kind"] == "effect" and row["correct"]:
         row["primary_key"], row["primary_error"] = _relative_error(a["parameters"], row["shared"], a["effect"])
         row["primary_in_interval"] = _in_interval(a["parameters"], row["intervals"], row["primary_key"])
+        if d.module_check:
+            row["primary_error_acting"] = _relative_error(a["parameters"], d.module_check["shared_parameters"],
+                                                          a["effect"])[1]
     elif a["kind"] == "pair" and row["correct"]:
         errs = {}
         for eff, p in a["parameters_by_effect"].items():
@@ -195,6 +198,8 @@ def score(rows):
         e["correct"] += r["correct"]
         e["verdicts"].append(r["verdict"])
     located = [r for r in changes if r["correct"] and "gap_located" in r]
+    checked = [r for r in with_param if r.get("primary_error_acting") is not None]
+    checked_all = [r for r in rows if r.get("module_check")]
     return {
         "top1_single": _rate(single, lambda r: r["correct"]),
         "none_on_changes": _rate(changes, lambda r: r["verdict"] == "none"),
@@ -208,11 +213,28 @@ def score(rows):
         "median_holdout_shrinkage": statistics.median(hs) if hs else None,
         "median_holdout_shrinkage_explained": statistics.median(hs_x) if hs_x else None,
         "gap_located_in_main_channel": _rate(located, lambda r: r["gap_located"]),
+        "module_checked": len(checked),
+        "parameter_within_25pct_checked": _rate(checked, lambda r: r["primary_error"] <= 0.25),
+        "parameter_within_25pct_acting": _rate(checked, lambda r: r["primary_error_acting"] <= 0.25),
+        "module_conflicts": [sum(1 for r in checked_all if r["module_check"]["conflict"]), len(checked_all)],
         "nuisance_warning_cases": sum(1 for r in rows if r.get("warnings")),
         "by_effect": by_effect,
         "counts": {"single": len(single), "pairs": len(pairs),
                    "changes": len(changes), "plain": len(plain)},
     }
+
+
+def _module_lines(result, pct):
+    """The module check's rows (diagnose.module_conflict): its conflicts, and the primary parameter of the right
+    single verdicts it checked, from the verdict's fit and from the acting channels' refit."""
+    n = result.get("module_checked")
+    if not n:
+        return []
+    k, m = result["module_conflicts"]
+    return [f"| verdicts whose acting channels reject the all-channel fit (module check) | {k} of {m} | |",
+            (f"| primary parameter within 25%, the {n} checked right single verdicts: all-channel fit (reported) | "
+             f"{pct(result['parameter_within_25pct_checked'])} | |"),
+            f"| the same, refitted on the acting channels alone | {pct(result['parameter_within_25pct_acting'])} | |"]
 
 
 def format_markdown(result):
@@ -241,7 +263,8 @@ def format_markdown(result):
              f"{pct(result.get('median_holdout_shrinkage_explained'))} | |",
              f"| `none` cases whose unexplained gap is located in the answer's main channels | "
              f"{pct(result['gap_located_in_main_channel'])} | |",
-             f"| cases with a nuisance-at-bound warning | {result['nuisance_warning_cases']} | |", "",
+             f"| cases with a nuisance-at-bound warning | {result['nuisance_warning_cases']} | |",
+             *_module_lines(result, pct), "",
              "| effect | right | verdicts |", "|---|---|---|"]
     for e, v in sorted(result["by_effect"].items()):
         lines.append(f"| {e} | {v['correct']} of {v['cases']} | {', '.join(v['verdicts'])} |")
@@ -258,6 +281,10 @@ def format_markdown(result):
                 lo = "..." if sh["lo_open"] else f"{sh['lo']:.3g}"
                 hi = "..." if sh["hi_open"] else f"{sh['hi']:.3g}"
                 prim += f", 95% [{lo}, {hi}]"
+            mcr = r.get("module_check")
+            if mcr and r.get("primary_error_acting") is not None:
+                prim += (f"; acting channels {mcr['shared_parameters'][k]:.4g} ({100 * r['primary_error_acting']:.0f}%"
+                         f"{', conflict' if mcr['conflict'] else ''})")
         elif r.get("pair_errors"):
             prim = ", ".join(f"{k} {'-' if v is None else f'{100 * v:.0f}%'}" for k, v in r["pair_errors"].items())
         hs = "-" if not r.get("holdout") else f"{100 * r['holdout']['shrinkage']:.0f}%"
