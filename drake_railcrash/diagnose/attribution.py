@@ -897,9 +897,10 @@ def diagnose(test, scenario, effect_names=None, options: DiagnoseOptions | None 
         codes_x = mc.applies(d.best(), target, opts, fit_codes)
         if codes_x:
             say("the verdict refitted on the channels it acts through")
-            refit = ex.map(refine_task, [mc.refit_args(d.best(), scenario, target, opts, _spacing,
-                                                       nuisance_unit)])[0]
-            d.module_check = mc.conflict(d.best(), refit, codes_x, target, opts.interval_level or 0.95)
+            refit, *prof = ex.map(refine_task, mc.refit_args(d.best(), scenario, target, opts, _spacing,
+                                                             nuisance_unit))
+            d.module_check = mc.conflict(d.best(), refit, prof[0] if prof else None, codes_x, target, opts.interval_level or 0.95,
+                                         counts if opts.interval_level > 0 else None)
             d.module_check["words"] = mc.words(d.verdict, d.module_check)
             n_probe += d.module_check["simulations"]
             if d.module_check["conflict"]:

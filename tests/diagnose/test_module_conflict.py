@@ -1,7 +1,7 @@
 """The module check (diagnose.module_conflict): the verdict refitted on the channels it acts through, and the
 likelihood ratio by which those channels reject the all-channel fit.
 
-Analytic cases, as in test_modular_fit: the test's X channel is the model's at the true strain-rate increase; its Z
+Analytic cases (no measurement nuisance: the profile fit is the verdict itself), as in test_modular_fit: the test's X channel is the model's at the true strain-rate increase; its Z
 channel is the vertical response to the same force, either of the model's own form (the check must find no
 conflict and the same increase) or at half the model's gain (a wrong vertical form: the all-channel fit is pulled
 off the truth, the X channels reject it, and their own fit is the truth)."""
@@ -58,8 +58,9 @@ def _check(z_gain):
                            nuisance={})
     codes = mc.applies(best, target, opts, fit_codes)
     args = mc.refit_args(best, None, target, replace(opts, max_nfev=40), lambda e: np.ones(2), nuisance_unit)
-    refit = refine_task(*args)
-    return best, refit, codes, target, mc.conflict(best, refit, codes, target, 0.95)
+    assert len(args) == 1
+    refit = refine_task(*args[0])
+    return best, refit, codes, target, mc.conflict(best, refit, None, codes, target, 0.95)
 
 
 def test_a_wrong_vertical_form_is_a_conflict_and_the_acting_channels_give_the_truth():
@@ -70,6 +71,7 @@ def test_a_wrong_vertical_form_is_a_conflict_and_the_acting_channels_give_the_tr
     assert rec["conflict"] and rec["d_acting"] > 10 * rec["threshold"]
     assert rec["d_other"] > 0
     assert rec["d_acting"] == pytest.approx(target.neg2loglik(best.S, [X]) - target.neg2loglik(refit["S"], [X]))
+    assert rec["simulations"] == refit["nfev"] > 2
     assert rec["threshold"] == pytest.approx(5.991, abs=1e-3)
     assert "reject" in mc.words(EFF, rec) and "model-form" in mc.words(EFF, rec)
 
