@@ -86,9 +86,12 @@ analysis of computer models, Bayesian Analysis 4(1), 2009). Pairs: the union of 
 
 Module check (diagnose.module_conflict): the verdict of an effect that acts through some directions only is refitted
 on their channels alone (from its fit, with the nuisance); if those channels reject the all-channel parameters
-(likelihood ratio above chi2_k at interval_level), the other channels' response differs in form from the test's,
-and a warning says so with both parameter sets (`module_check` in diagnosis.json). The verdict and its parameters
-are the all-channel fit's.
+(profile likelihood ratio above chi2_k at interval_level), the other channels' response differs in form from the
+test's, and a warning says so with both parameter sets (`module_check` in diagnosis.json). Then the verdict
+reports the acting channels' fit (its parameters, gaps, likelihood-ratio intervals on those channels, held-out
+test; `fit_channels`), a pre-test estimator: the efficient all-channel fit where the channels agree, the one
+robust to the other channels' form where they do not (the specification test of Hausman, Econometrica 46(6),
+1978, in likelihood-ratio form). The decision (ranking, acceptance) stays the all-channel fit's (`decided_on`).
 
 A quantities-only test (published_tests: peak and mean force, crush, recovery, rise, SIVs, ...) is diagnosed the
 same way with the residual vector (sim - test) / tolerance of its quantities (a known variance: -2 ln L = sum r^2).
@@ -409,6 +412,8 @@ class Candidate:
     explained_channels: list = field(default_factory=list)
     confounded_by: list = field(default_factory=list)
     intervals: dict | None = None
+    fit_channels: list | None = None
+    decision: dict | None = None
 
 
 def removed_over_u(target, S_from, S_to):
@@ -515,6 +520,12 @@ def _candidate(name, effs, fit, target, S0, bic0, gap0, opts, nfev_grid):
                      warnings=nuisance_warnings(fit.get("nuisance") or {}, opts, name))
 
 
+def meets(c, opts):
+    """Whether candidate c meets the verdict's criteria: as decided (on its all-channel fit) when its parameters
+    were refitted on the channels it acts through after the decision (module check), else _accept."""
+    return c.decision["meets_criteria"] if c.decision else _accept(c, opts)
+
+
 def _pair_projection(scenario, e1, e2, f, target, opts, codes):
     """The pair fit with its second effect at its null: a single-effect fit of e1 (the pair's refinement continues
     from the single's optimum, so this is the single model at a point at least as well optimised). Returns a
@@ -589,6 +600,14 @@ class Diagnosis:
             return self.pair
         return next(c for c in self.effects if c.name == self.verdict)
 
+    def replace_verdict(self, c):
+        """The verdict's candidate replaced by `c` (the same name: its parameters refitted, module check)."""
+        if self.pair is not None and self.pair.name == c.name:
+            self.pair = c
+            self.pairs = [c if p.name == c.name else p for p in self.pairs]
+        else:
+            self.effects = [c if e.name == c.name else e for e in self.effects]
+
     def accepted(self, c):
         """Whether candidate c is the verdict or part of it (a pair is accepted only as the verdict)."""
         return c.name == self.verdict
@@ -605,7 +624,8 @@ class Diagnosis:
                                                              "passes": c.passes_noise},
                     "validation_test": {"removed_over_u_val": c.removed_over_uval, "passes": c.passes_uval},
                     "confounded_by_longitudinal_gap": c.confounded_by,
-                    "meets_criteria": _accept(c, self.options), "accepted": self.accepted(c),
+                    "meets_criteria": meets(c, self.options), "accepted": self.accepted(c),
+                    "fit_channels": c.fit_channels or "all", "decided_on": c.decision,
                     "intervals": c.intervals,
                     "simulations": c.nfev, "fixes": c.fixes, "nuisance": c.nuisance, "warnings": c.warnings}
         t = self.target
@@ -881,30 +901,48 @@ def diagnose(test, scenario, effect_names=None, options: DiagnoseOptions | None 
     n_probe = 0
     if d.best() is not None:
         warnings += d.best().warnings
+        counts = None
+        if opts.interval_level > 0:
+            best = d.best()
+            counts = ex.map(iv.counts_task, [(nuisance_scenario(scenario, best.nuisance), best.changes, target,
+                                              opts)])[0]
+            n_probe += 1
+        codes_x = mc.applies(d.best(), target, opts, fit_codes)
+        fc = fit_codes(target, [fx.get(n) for n in d.best().changes], opts)
+        if codes_x:
+            say("the verdict refitted on the channels it acts through")
+            best = d.best()
+            refit, *prof = ex.map(refine_task, mc.refit_args(best, scenario, target, opts, _spacing, nuisance_unit))
+            d.module_check = mc.conflict(best, refit, prof[0] if prof else None, codes_x, target,
+                                         opts.interval_level or 0.95, counts)
+            d.module_check["words"] = mc.words(d.verdict, d.module_check)
+            n_probe += d.module_check["simulations"]
+            if d.module_check["conflict"]:
+                warnings.append(d.module_check["words"])
+                effs_b = [fx.get(n) for n in best.changes]
+                used = _candidate(best.name, effs_b, refit, target, S0, bic0, gap0, opts,
+                                  best.nfev + d.module_check["simulations"])
+                used.decision = {"fit_channels": "all", "delta_bic": best.criterion["delta_vs_baseline"],
+                                 "shrinkage": best.shrinkage, "shrinkage_explained": best.shrinkage_explained,
+                                 "meets_criteria": True}
+                used.fit_channels = list(codes_x)
+                d.replace_verdict(used)
+                fc = list(codes_x)
+                if counts is not None:
+                    counts = ex.map(iv.counts_task, [(nuisance_scenario(scenario, used.nuisance), used.changes,
+                                                      target, opts)])[0]
+                    n_probe += 1
         if opts.interval_level > 0:
             say(f"the verdict's {100 * opts.interval_level:g}% likelihood-ratio intervals")
             best = d.best()
             probes = iv.plan(best)
             sc_best = nuisance_scenario(scenario, best.nuisance)
             energies = ex.map(iv.probe_task, [(sc_best, pr[4], target, opts) for pr in probes])
-            counts = ex.map(iv.counts_task, [(sc_best, best.changes, target, opts)])[0]
-            fc = fit_codes(target, [fx.get(n) for n in best.changes], opts)
             if fc:
                 counts = {c: counts[c] for c in fc}
             best.intervals = iv.intervals(best, probes, energies, target, target.scenario, opts.interval_level,
                                           counts)
-            n_probe = len(probes) + 1
-        codes_x = mc.applies(d.best(), target, opts, fit_codes)
-        if codes_x:
-            say("the verdict refitted on the channels it acts through")
-            refit, *prof = ex.map(refine_task, mc.refit_args(d.best(), scenario, target, opts, _spacing,
-                                                             nuisance_unit))
-            d.module_check = mc.conflict(d.best(), refit, prof[0] if prof else None, codes_x, target, opts.interval_level or 0.95,
-                                         counts if opts.interval_level > 0 else None)
-            d.module_check["words"] = mc.words(d.verdict, d.module_check)
-            n_probe += d.module_check["simulations"]
-            if d.module_check["conflict"]:
-                warnings.append(d.module_check["words"])
+            n_probe += len(probes)
     d.warnings = warnings
     if val is not None:
         sims = {"baseline": val.base}

@@ -18,8 +18,8 @@ if the model were of the test's form (the nuisance, refitted on both sides, does
 the other channels lose at the acting channels' parameters. D_acting above chi2_k(interval_level) is a conflict
 between the two modules of the likelihood, the diagnostic of a misspecified one ("cut" feedback: Liu, Bayarri and
 Berger, Modularization in Bayesian analysis, with emphasis on analysis of computer models, Bayesian Analysis 4(1),
-2009): it is a warning, and the acting channels' values are the collision force's own. The verdict, its ranking
-and the reported parameters stay the all-channel fit's.
+2009): it is a warning, and the verdict then reports the acting channels' fit (attribution, "Module check"); its
+ranking and acceptance stay the all-channel fit's.
 """
 from __future__ import annotations
 
@@ -83,8 +83,7 @@ def words(name, rec):
                 f"{rec['d_acting']:.1f} > {rec['threshold']:.1f}, {100 * rec['level']:g}%): fitted on them, "
                 f"{own}; on all channels, {full}. The other channels pull the parameters (they lose "
                 f"{rec['d_other']:.1f} at the {dirs} channels' values): the model's response there differs in "
-                "form from the test's (model-form error), and the values the effect's own channels give are the "
-                "ones to use for it")
+                "form from the test's (model-form error); the verdict reports the values of the {dirs} channels")
     return (f"{name}: fitted on the {dirs} channels alone, {own} (all channels: {full}; likelihood ratio "
             f"{rec['d_acting']:.1f} <= {rec['threshold']:.1f}): the channels agree")
 

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from drake_railcrash.diagnose import effects as fx
-from drake_railcrash.diagnose.attribution import _accept, nuisance_scenario
+from drake_railcrash.diagnose.attribution import meets, nuisance_scenario
 from drake_railcrash.diagnose.intervals import words as iv_words
 from drake_railcrash.units import G0, IN, MPH
 from drake_railcrash.errors import InputError
@@ -153,7 +153,7 @@ def html_report(d, overlay_png=None):
         rows.append(([e(c.name), par, e(shared), f"{c.gap_before:.4g}", f"{c.gap_after:.4g}",
                       f"{100 * c.shrinkage:.1f}%", f"{c.criterion['delta_vs_baseline']:.1f}",
                       "yes" if c.passes_noise else "no", r,
-                      "yes" if _accept(c, d.options) else
+                      "yes" if meets(c, d.options) else
                       ("no (confounded: " + e(", ".join(c.confounded_by)) + ")" if c.confounded_by else "no"),
                       "yes" if d.accepted(c) else "no"], "v" if c.name == d.verdict else None))
     fixes = []

@@ -148,6 +148,8 @@ def run_benchmark(out_dir, seeds=5, effect_names=None, options=None, client=None
         if fitted and d.module_check:
             own = d.module_check["parameters"]
             row["primary_error_acting"] = _primary_error(a, own, sc, _relative_errors(a, own))[1]
+            full = d.module_check["all_channel_parameters"]
+            row["primary_error_all_channels"] = _primary_error(a, full, sc, _relative_errors(a, full))[1]
         rows.append(row)
         _write_partial(out, config, rows)
         log(f"{g['case']:24s} truth {a['effect']:20s} verdict {d.verdict:20s} "
@@ -205,6 +207,8 @@ def score(rows):
         "module_conflicts": _share([r.get("module_conflict") for r in rows]),
         "parameter_within_25pct_acting": _share([r["primary_error_acting"] <= 0.25 for r in correct
                                                  if r.get("primary_error_acting") is not None]),
+        "parameter_within_25pct_all_channels": _share([r["primary_error_all_channels"] <= 0.25 for r in correct
+                                                       if r.get("primary_error_all_channels") is not None]),
     }
 
 
@@ -230,6 +234,10 @@ def format_markdown(result):
              *([(f"| verdicts whose acting channels reject the all-channel fit (module check) | "
                  f"{result['module_conflicts'][0]} of {result['module_conflicts'][1]} | |")]
                if result.get("module_conflicts") else []),
+             *([(f"| primary parameter within 25%, all-channel fit (checked correct cases) | "
+                 f"{result['parameter_within_25pct_all_channels'][0]} of "
+                 f"{result['parameter_within_25pct_all_channels'][1]} | |")]
+               if result.get("parameter_within_25pct_all_channels") else []),
              *([(f"| primary parameter within 25%, refitted on the acting channels (checked correct cases) | "
                  f"{result['parameter_within_25pct_acting'][0]} of {result['parameter_within_25pct_acting'][1]} | |")]
                if result.get("parameter_within_25pct_acting") else []), "",

@@ -109,6 +109,8 @@ def diagnose_case(g, options, client=None, candidates=None):
         if d.module_check:
             row["primary_error_acting"] = _relative_error(a["parameters"], d.module_check["shared_parameters"],
                                                           a["effect"])[1]
+            row["primary_error_all_channels"] = _relative_error(
+                a["parameters"], d.module_check["all_channel_shared_parameters"], a["effect"])[1]
     elif a["kind"] == "pair" and row["correct"]:
         errs = {}
         for eff, p in a["parameters_by_effect"].items():
@@ -214,7 +216,8 @@ def score(rows):
         "median_holdout_shrinkage_explained": statistics.median(hs_x) if hs_x else None,
         "gap_located_in_main_channel": _rate(located, lambda r: r["gap_located"]),
         "module_checked": len(checked),
-        "parameter_within_25pct_checked": _rate(checked, lambda r: r["primary_error"] <= 0.25),
+        "parameter_within_25pct_checked": _rate(checked, lambda r: r["primary_error_all_channels"] <= 0.25),
+        "parameter_within_25pct_used": _rate(checked, lambda r: r["primary_error"] <= 0.25),
         "parameter_within_25pct_acting": _rate(checked, lambda r: r["primary_error_acting"] <= 0.25),
         "module_conflicts": [sum(1 for r in checked_all if r["module_check"]["conflict"]), len(checked_all)],
         "nuisance_warning_cases": sum(1 for r in rows if r.get("warnings")),
@@ -232,9 +235,11 @@ def _module_lines(result, pct):
         return []
     k, m = result["module_conflicts"]
     return [f"| verdicts whose acting channels reject the all-channel fit (module check) | {k} of {m} | |",
-            (f"| primary parameter within 25%, the {n} checked right single verdicts: all-channel fit (reported) | "
+            (f"| primary parameter within 25%, the {n} checked right single verdicts: all-channel fit | "
              f"{pct(result['parameter_within_25pct_checked'])} | |"),
-            f"| the same, refitted on the acting channels alone | {pct(result['parameter_within_25pct_acting'])} | |"]
+            f"| the same, refitted on the acting channels alone | {pct(result['parameter_within_25pct_acting'])} | |",
+            (f"| the same, as reported (the acting channels' fit where they reject the other) | "
+             f"{pct(result['parameter_within_25pct_used'])} | |")]
 
 
 def format_markdown(result):

@@ -97,3 +97,25 @@ def test_the_check_needs_named_directions_and_other_channels():
     only_x = _target(opts, 1.0)
     only_x.codes = [X]
     assert mc.applies(cand(EFF), only_x, opts, fit_codes) is None
+
+
+def _cand(name, **kw):
+    from drake_railcrash.diagnose.attribution import Candidate
+    base = dict(name=name, parameters={"x": 1.0}, uncertainty={}, S={X: 1.0, Z: 1.0}, k=1, bic=0.0,
+                criterion={"delta_vs_baseline": -50.0}, gap_before=1.0, gap_after=0.5, shrinkage=0.5,
+                noise_statistic=None, noise_threshold=0.0, passes_noise=True, nfev=3, shrinkage_explained=0.9)
+    base.update(kw)
+    return Candidate(**base)
+
+
+def test_a_refitted_verdict_replaces_its_candidate_and_keeps_its_decision():
+    from drake_railcrash.diagnose.attribution import Diagnosis, meets
+    opts = DiagnoseOptions()
+    a, b = _cand(EFF), _cand("coupler_slack")
+    d = Diagnosis(verdict=EFF, effects=[a, b], pair=None, baseline={}, target=None, scenario=None, options=opts)
+    assert meets(a, opts)
+    used = _cand(EFF, parameters={"x": 2.0}, shrinkage=0.1, shrinkage_explained=0.1, fit_channels=[X],
+                 decision={"fit_channels": "all", "meets_criteria": True})
+    assert meets(used, opts) and not meets(_cand(EFF, shrinkage_explained=0.1), opts)
+    d.replace_verdict(used)
+    assert d.best() is used and d.effects[1] is b and d.best().parameters == {"x": 2.0}
