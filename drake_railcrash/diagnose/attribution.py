@@ -86,7 +86,7 @@ analysis of computer models, Bayesian Analysis 4(1), 2009). Pairs: the union of 
 
 Module check (diagnose.module_conflict): the verdict of an effect that acts through some directions only is refitted
 on their channels alone (from its fit, with the nuisance); if those channels reject the all-channel parameters
-(likelihood ratio above chi2_k at interval_level), the other channels' response differs in form from the
+(profile likelihood ratio above chi2_k at interval_level), the other channels' response differs in form from the
 test's, and a warning says so with both parameter sets (`module_check` in diagnosis.json). Then the verdict
 reports the acting channels' fit (its parameters, gaps, likelihood-ratio intervals on those channels, held-out
 test; `fit_channels`), a pre-test estimator: the efficient all-channel fit where the channels agree, the one
@@ -912,9 +912,9 @@ def diagnose(test, scenario, effect_names=None, options: DiagnoseOptions | None 
         if codes_x:
             say("the verdict refitted on the channels it acts through")
             best = d.best()
-            refit = ex.map(refine_task, [mc.refit_args(best, scenario, target, opts, _spacing, nuisance_scenario)])[0]
-            refit["nuisance"] = dict(best.nuisance)
-            d.module_check = mc.conflict(best, refit, codes_x, target, opts.interval_level or 0.95, counts)
+            refit, *prof = ex.map(refine_task, mc.refit_args(best, scenario, target, opts, _spacing, nuisance_unit))
+            d.module_check = mc.conflict(best, refit, prof[0] if prof else None, codes_x, target,
+                                         opts.interval_level or 0.95, counts)
             d.module_check["words"] = mc.words(d.verdict, d.module_check)
             n_probe += d.module_check["simulations"]
             if d.module_check["conflict"]:

@@ -6,15 +6,15 @@ elastic body) is fitted by default on every channel (attribution, "Fit"). Where 
 directions differs in form from the test's (the vertical and pitch response to one wall force: docs/diagnosis.md),
 those channels pull the force's parameters, and the all-channel optimum is a compromise between channels that
 disagree. The check refits the verdict's effects and the measurement nuisance on the acting channels alone, from
-the verdict's fit (attribution.refine_task under fit_channels 'acting'), the measurement nuisance held at the
-verdict's values (speed and mass belong to the test, and every channel measures them), and reports both parameter
-sets and the likelihood ratio of the effects' parameters on those channels,
+the verdict's fit (attribution.refine_task under fit_channels 'acting'), and reports both parameter sets and the
+profile likelihood ratio of the effects' parameters on those channels,
 
-    D_acting = -2 ln L_acting(all-channel fit) - (-2 ln L_acting(own fit)),
+    D_acting = -2 ln L_acting(all-channel parameters, nuisance refitted) - (-2 ln L_acting(own fit)),
 
 the rise of -2 ln L over the acting channels (sum_c m_c ln S_c, m_c the residual's effective samples as the
-intervals' where known, else the ranking's counts) from their own optimum to the all-channel fit: chi-square with
-k, the effects' parameter count, if the model were of the test's form. D_other is what
+intervals' where known, else the ranking's counts) when the effects' parameters are held at the all-channel fit
+and only the measurement nuisance is refitted on those channels: chi-square with k, the effects' parameter count,
+if the model were of the test's form (the nuisance, refitted on both sides, does not count). D_other is what
 the other channels lose at the acting channels' parameters. D_acting above chi2_k(interval_level) is a conflict
 between the two modules of the likelihood, the diagnostic of a misspecified one ("cut" feedback: Liu, Bayarri and
 Berger, Modularization in Bayesian analysis, with emphasis on analysis of computer models, Bayesian Analysis 4(1),
@@ -41,16 +41,19 @@ def applies(best, target, opts, fit_codes):
     return codes
 
 
-def conflict(best, refit, codes, target, level, counts=None):
-    """The check's record from the verdict `best` (an attribution.Candidate) and its refit on `codes` (a
-    refine_task dict; counts: each channel's effective samples, None: the target's): both parameter sets, their
-    shared forms, D_acting, its threshold, D_other, the verdict."""
+def conflict(best, refit, profile, codes, target, level, counts=None):
+    """The check's record from the verdict `best` (an attribution.Candidate), its refit on `codes` and the
+    profile fit there (the nuisance alone, the effects held at best's values; refine_task dicts; None without a
+    nuisance: best itself; counts: each
+    channel's effective samples, None: the target's): both parameter sets, their shared forms, D_acting, its
+    threshold, D_other, the verdict."""
     others = [c for c in target.codes if c not in codes]
+    profile = profile or {"S": best.S, "nfev": 0}
     m = {c: (counts or {}).get(c, target.n_eff[c]) for c in target.codes}
 
     def ll(S, cs):
         return float(sum(m[c] * np.log(max(S[c], 1e-300)) for c in cs))
-    d_act = ll(best.S, codes) - ll(refit["S"], codes)
+    d_act = ll(profile["S"], codes) - ll(refit["S"], codes)
     d_oth = ll(refit["S"], others) - ll(best.S, others)
     k = sum(len(fx.get(n).parameters) for n in best.changes)
     thr = float(chi2.ppf(level, k))
@@ -63,9 +66,9 @@ def conflict(best, refit, codes, target, level, counts=None):
         shared.update({f"{n}.{kk}" if pair else kk: v for kk, v in sp.items()})
     return {"channels": list(codes), "parameters": params, "shared_parameters": shared,
             "all_channel_parameters": dict(best.parameters), "all_channel_shared_parameters": dict(best.shared),
-            "nuisance": dict(best.nuisance), "d_acting": max(d_act, 0.0),
+            "nuisance": dict(refit.get("nuisance") or {}), "d_acting": max(d_act, 0.0),
             "threshold": thr, "level": level, "d_other": d_oth, "conflict": bool(d_act > thr),
-            "simulations": int(refit["nfev"])}
+            "simulations": int(refit["nfev"] + profile["nfev"])}
 
 
 def words(name, rec):
@@ -76,7 +79,7 @@ def words(name, rec):
     full = fmt(rec["all_channel_shared_parameters"] or rec["all_channel_parameters"])
     dirs = "".join(sorted({c[14:15] for c in rec["channels"]}))
     if rec["conflict"]:
-        return (f"{name}: the {dirs} channels alone reject the all-channel parameters (likelihood ratio "
+        return (f"{name}: the {dirs} channels alone reject the all-channel parameters (profile likelihood ratio "
                 f"{rec['d_acting']:.1f} > {rec['threshold']:.1f}, {100 * rec['level']:g}%): fitted on them, "
                 f"{own}; on all channels, {full}. The other channels pull the parameters (they lose "
                 f"{rec['d_other']:.1f} at the {dirs} channels' values): the model's response there differs in "
@@ -85,13 +88,17 @@ def words(name, rec):
             f"{rec['d_acting']:.1f} <= {rec['threshold']:.1f}): the channels agree")
 
 
-def refit_args(best, scenario, target, opts, spacing_of, nuisance_scenario):
-    """refine_task's arguments for the refit: the effects' parameters alone from the verdict's fit (unit
-    coordinates), one grid spacing around it, on the acting channels, the measurement nuisance held at the
-    verdict's values (the test's speed and mass are the test's, whichever channels see the effect)."""
+def refit_args(best, scenario, target, opts, spacing_of, nuisance_unit):
+    """refine_task's arguments for the refit and for the profile fit (the nuisance alone, the effects held at the
+    verdict's values; none without a nuisance: the verdict's fit is its own profile), both from the verdict's fit (effects' unit coordinates, then the nuisance's), one grid
+    spacing around it, on the acting channels."""
     from dataclasses import replace
     names = list(best.changes)
-    u = [x for n in names for x in fx.get(n).to_unit(best.changes[n])]
-    sp = np.concatenate([spacing_of(fx.get(n)) for n in names])
-    acting = replace(opts, fit_channels="acting", nuisance=False)
-    return (nuisance_scenario(scenario, best.nuisance), names, u, target, acting, best.S, sp)
+    u_nz = list(nuisance_unit(opts, best.nuisance))
+    u = [x for n in names for x in fx.get(n).to_unit(best.changes[n])] + u_nz
+    sp = np.concatenate([spacing_of(fx.get(n)) for n in names] + [np.ones(len(u_nz))])
+    acting = replace(opts, fit_channels="acting")
+    refit = (scenario, names, u, target, acting, best.S, sp)
+    if not u_nz:
+        return [refit]
+    return [refit, (scenario, [], u_nz, target, acting, best.S, np.ones(len(u_nz)), dict(best.changes))]

@@ -1,7 +1,7 @@
 """The module check (diagnose.module_conflict): the verdict refitted on the channels it acts through, and the
 likelihood ratio by which those channels reject the all-channel fit.
 
-Analytic cases, as in test_modular_fit: the test's X channel is the model's at the true strain-rate increase; its Z
+Analytic cases (no measurement nuisance: the profile fit is the verdict itself), as in test_modular_fit: the test's X channel is the model's at the true strain-rate increase; its Z
 channel is the vertical response to the same force, either of the model's own form (the check must find no
 conflict and the same increase) or at half the model's gain (a wrong vertical form: the all-channel fit is pulled
 off the truth, the X channels reject it, and their own fit is the truth)."""
@@ -17,6 +17,7 @@ from drake_railcrash.diagnose import module_conflict as mc
 from drake_railcrash.diagnose.attribution import (
     Target,
     fit_codes,
+    nuisance_unit,
     refine_task,
 )
 from drake_railcrash.diagnose.signals import ProcessedSignals
@@ -56,10 +57,10 @@ def _check(z_gain):
     best = SimpleNamespace(changes=f["changes"], S=f["S"], parameters=dict(f["changes"][EFF]), shared={},
                            nuisance={})
     codes = mc.applies(best, target, opts, fit_codes)
-    args = mc.refit_args(best, None, target, replace(opts, max_nfev=40), lambda e: np.ones(2), lambda sc, nz: sc)
-    assert args[4].fit_channels == "acting" and not args[4].nuisance
-    refit = refine_task(*args)
-    return best, refit, codes, target, mc.conflict(best, refit, codes, target, 0.95)
+    args = mc.refit_args(best, None, target, replace(opts, max_nfev=40), lambda e: np.ones(2), nuisance_unit)
+    assert len(args) == 1
+    refit = refine_task(*args[0])
+    return best, refit, codes, target, mc.conflict(best, refit, None, codes, target, 0.95)
 
 
 def test_a_wrong_vertical_form_is_a_conflict_and_the_acting_channels_give_the_truth():
@@ -98,14 +99,13 @@ def test_the_check_needs_named_directions_and_other_channels():
     assert mc.applies(cand(EFF), only_x, opts, fit_codes) is None
 
 
-CAND = {"parameters": {"x": 1.0}, "uncertainty": {}, "S": {X: 1.0, Z: 1.0}, "k": 1, "bic": 0.0,
-        "criterion": {"delta_vs_baseline": -50.0}, "gap_before": 1.0, "gap_after": 0.5, "shrinkage": 0.5,
-        "noise_statistic": None, "noise_threshold": 0.0, "passes_noise": True, "nfev": 3, "shrinkage_explained": 0.9}
-
-
 def _cand(name, **kw):
     from drake_railcrash.diagnose.attribution import Candidate
-    return Candidate(name=name, **{**CAND, **kw})
+    base = dict(name=name, parameters={"x": 1.0}, uncertainty={}, S={X: 1.0, Z: 1.0}, k=1, bic=0.0,
+                criterion={"delta_vs_baseline": -50.0}, gap_before=1.0, gap_after=0.5, shrinkage=0.5,
+                noise_statistic=None, noise_threshold=0.0, passes_noise=True, nfev=3, shrinkage_explained=0.9)
+    base.update(kw)
+    return Candidate(**base)
 
 
 def test_a_refitted_verdict_replaces_its_candidate_and_keeps_its_decision():
