@@ -99,13 +99,14 @@ def test_the_check_needs_named_directions_and_other_channels():
     assert mc.applies(cand(EFF), only_x, opts, fit_codes) is None
 
 
+CAND = {"parameters": {"x": 1.0}, "uncertainty": {}, "S": {X: 1.0, Z: 1.0}, "k": 1, "bic": 0.0,
+        "criterion": {"delta_vs_baseline": -50.0}, "gap_before": 1.0, "gap_after": 0.5, "shrinkage": 0.5,
+        "noise_statistic": None, "noise_threshold": 0.0, "passes_noise": True, "nfev": 3, "shrinkage_explained": 0.9}
+
+
 def _cand(name, **kw):
     from drake_railcrash.diagnose.attribution import Candidate
-    base = dict(name=name, parameters={"x": 1.0}, uncertainty={}, S={X: 1.0, Z: 1.0}, k=1, bic=0.0,
-                criterion={"delta_vs_baseline": -50.0}, gap_before=1.0, gap_after=0.5, shrinkage=0.5,
-                noise_statistic=None, noise_threshold=0.0, passes_noise=True, nfev=3, shrinkage_explained=0.9)
-    base.update(kw)
-    return Candidate(**base)
+    return Candidate(name=name, **{**CAND, **kw})
 
 
 def test_a_refitted_verdict_replaces_its_candidate_and_keeps_its_decision():
