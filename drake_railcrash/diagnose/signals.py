@@ -4,6 +4,8 @@ and the simulations behind the fits, cached on disk by their resolved scenario (
 diagnose.attribution gives the measures built on them)."""
 from __future__ import annotations
 
+import ast
+import functools
 import hashlib
 import io
 import json
@@ -193,17 +195,45 @@ def _model_digest():
     return h.hexdigest()
 
 
+CODE_DIRS = ("model", "sim", "processing", "results", "config", "diagnose/effects")
+CODE_FILES = ("pipeline.py", "diagnose/signals.py")
+
+
+@functools.lru_cache(maxsize=1)
+def _code_digest():
+    """Hash of the code a cached simulation comes from (the force laws, the simulation, the processing, the
+    channels, the effects' changes): each module's syntax tree without its docstrings, so a change to a law
+    invalidates every cached run and an edit of its prose does not."""
+    root = Path(__file__).resolve().parents[1]
+    return source_digest(root, {p for d in CODE_DIRS for p in (root / d).rglob("*.py")} | {root / f for f in CODE_FILES})
+
+
+def source_digest(root, files):
+    """Hash of Python files (paths relative to root, and their syntax trees with docstrings removed)."""
+    h = hashlib.sha1()
+    for p in sorted(files):
+        tree = ast.parse(p.read_text(encoding="utf-8"))
+        for node in ast.walk(tree):
+            body = getattr(node, "body", None)
+            if (isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)) and body
+                    and isinstance(body[0], ast.Expr) and isinstance(getattr(body[0], "value", None), ast.Constant)
+                    and isinstance(body[0].value.value, str)):
+                node.body = body[1:] or [ast.Pass()]
+        h.update(p.relative_to(root).as_posix().encode())
+        h.update(ast.dump(tree).encode())
+    return h.hexdigest()
+
+
 def _cache_key(scenario, opts, codes, stations=None, detect=None):
-    """The cache key of one simulation: the resolved scenario, the processing, the model files and the version of
-    any force law whose form changed since its runs were cached (wall friction: the sticking bond, v2)."""
+    """The cache key of one simulation: the resolved scenario, the processing, the model files and the code it
+    runs (_code_digest)."""
     d = scenario.to_dict()
     d.pop("name", None)
     d.pop("description", None)
     proc = {k: v for k, v in asdict(opts).items() if k in ("eval_s", "sim_margin_s", "rate_hz", "grid_rate_hz",
                                                             "band_hz", "band_order", "threshold_g")}
     curves = hashlib.sha1(b"".join(p.read_bytes() for p in scenario.input_files())).hexdigest()
-    laws = {"wall_friction": 2} if scenario.impact.friction else {}
-    blob = json.dumps({"scenario": d, "proc": proc, "codes": sorted(codes or []), "v": 4, **laws,
+    blob = json.dumps({"scenario": d, "proc": proc, "codes": sorted(codes or []), "v": 5, "code": _code_digest(),
                        "stations": sorted((stations or {}).items()), "detect": detect, "model": _model_digest(),
                        "curves": curves}, sort_keys=True)
     return hashlib.sha1(blob.encode()).hexdigest()
