@@ -1,7 +1,7 @@
 """The pair path and the report: a test hiding coupler slack and extra coupler damping together (the model's own
 synthetic test, the damping put in the scenario the generator runs) is named as the pair from the joint grid, each
 parameter near its hidden value in the shared units (joint slack = 2 x per-gear slack; joint damping = per-gear
-damping / 2); a successful CLI run on the published single-car test writes diagnosis.json and diagnosis.html that
+damping / 2), also on the longitudinal channels alone (the module check); a successful CLI run on the published single-car test writes diagnosis.json and diagnosis.html that
 agree with the verdict (a pair is never shown accepted unless it is the verdict; the header names the file)."""
 import json
 import re
@@ -48,6 +48,10 @@ def test_slack_and_damping_together_are_named_as_the_pair(pair_diagnosis):
     for key, r in iv.items():
         assert r["lo"] <= d.best().parameters[key] <= r["hi"], (key, r)
     js = d.to_dict()
+    mcr = js["module_check"]
+    assert mcr["channels"] and all(c[14] == "X" for c in mcr["channels"]) and len(mcr["channels"]) < len(d.target.codes)
+    assert mcr["shared_parameters"]["coupler_slack.joint_slack_in"] == pytest.approx(2 * SLACK_IN, rel=0.25)
+    assert (d.best().fit_channels == mcr["channels"]) == mcr["conflict"]
     beyond = js["pair_beyond_single"]
     assert beyond["passes"] and beyond["net_removed_over_u_val"] > beyond["net_threshold"] > 1
     html = html_report(d)
