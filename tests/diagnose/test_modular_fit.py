@@ -26,12 +26,12 @@ def _increase(changes):
     return p["rate_coefficient"] * 3.0 ** p["rate_exponent"]
 
 
-def _target(opts):
+def _target(opts, z_gain=0.5):
     t = np.arange(250) * 1e-3
     rng = np.random.default_rng(0)
     fx_shape, fz_shape = np.sin(np.pi * t / 0.25), np.sin(2 * np.pi * t / 0.25)
     y = {X: (1 + TRUE_INCREASE) * fx_shape + 1e-3 * rng.normal(size=t.size),
-         Z: 0.5 * (1 + TRUE_INCREASE) * fz_shape + 1e-3 * rng.normal(size=t.size)}
+         Z: z_gain * (1 + TRUE_INCREASE) * fz_shape + 1e-3 * rng.normal(size=t.size)}
     target = Target(processed=ProcessedSignals(t=t, y=y, noise={X: 1e-6, Z: 1e-6}, t0=0.0), opts=opts)
 
     def simulate(scenario, changes, _opts):

@@ -1,10 +1,11 @@
 """The module check (diagnose.module_conflict): the verdict refitted on the channels it acts through, and the
 likelihood ratio by which those channels reject the all-channel fit.
 
-Analytic cases (no measurement nuisance: the profile fit is the verdict itself), as in test_modular_fit: the test's X channel is the model's at the true strain-rate increase; its Z
-channel is the vertical response to the same force, either of the model's own form (the check must find no
-conflict and the same increase) or at half the model's gain (a wrong vertical form: the all-channel fit is pulled
-off the truth, the X channels reject it, and their own fit is the truth)."""
+Analytic cases (no measurement nuisance: the profile fit is the verdict itself), with test_modular_fit's target: the
+test's X channel is the model's at the true strain-rate increase; its Z channel is the vertical response to the
+same force, either of the model's own form (the check must find no conflict and the same increase) or at half the
+model's gain (a wrong vertical form: the all-channel fit is pulled off the truth, the X channels reject it, and
+their own fit is the truth)."""
 from dataclasses import replace
 from types import SimpleNamespace
 
@@ -14,37 +15,10 @@ import pytest
 from drake_railcrash.diagnose import DiagnoseOptions
 from drake_railcrash.diagnose import effects as fx
 from drake_railcrash.diagnose import module_conflict as mc
-from drake_railcrash.diagnose.attribution import (
-    Target,
-    fit_codes,
-    nuisance_unit,
-    refine_task,
-)
-from drake_railcrash.diagnose.signals import ProcessedSignals
+from drake_railcrash.diagnose.attribution import fit_codes, nuisance_unit, refine_task
+from tests.diagnose.test_modular_fit import TRUE_INCREASE, X, Z, _increase, _target
 
-X, Z = "10VEHCFR0000ACX", "10VEHCFR0000ACZ"
-TRUE_INCREASE = 0.36
 EFF = "strain_rate_crush"
-
-
-def _increase(changes):
-    p = changes[EFF]
-    return p["rate_coefficient"] * 3.0 ** p["rate_exponent"]
-
-
-def _target(opts, z_gain):
-    t = np.arange(250) * 1e-3
-    rng = np.random.default_rng(0)
-    fx_shape, fz_shape = np.sin(np.pi * t / 0.25), np.sin(2 * np.pi * t / 0.25)
-    y = {X: (1 + TRUE_INCREASE) * fx_shape + 1e-3 * rng.normal(size=t.size),
-         Z: z_gain * (1 + TRUE_INCREASE) * fz_shape + 1e-3 * rng.normal(size=t.size)}
-    target = Target(processed=ProcessedSignals(t=t, y=y, noise={X: 1e-6, Z: 1e-6}, t0=0.0), opts=opts)
-
-    def simulate(scenario, changes, _opts):
-        g = 1 + _increase(changes)
-        return SimpleNamespace(y={X: g * fx_shape, Z: g * fz_shape})
-    target.simulate = simulate
-    return target
 
 
 def _check(z_gain):
