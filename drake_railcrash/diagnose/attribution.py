@@ -899,6 +899,7 @@ def diagnose(test, scenario, effect_names=None, options: DiagnoseOptions | None 
                   target=target, scenario=scenario, options=opts, pair_test=pair_test,
                   test_source=str(source) if source else _source_of(test))
     n_probe = 0
+    d.warnings = warnings
     if d.best() is not None:
         warnings += d.best().warnings
         counts = None
@@ -907,31 +908,8 @@ def diagnose(test, scenario, effect_names=None, options: DiagnoseOptions | None 
             counts = ex.map(iv.counts_task, [(nuisance_scenario(scenario, best.nuisance), best.changes, target,
                                               opts)])[0]
             n_probe += 1
-        codes_x = mc.applies(d.best(), target, opts, fit_codes)
-        fc = fit_codes(target, [fx.get(n) for n in d.best().changes], opts)
-        if codes_x:
-            say("the verdict refitted on the channels it acts through")
-            best = d.best()
-            refit, *prof = ex.map(refine_task, mc.refit_args(best, scenario, target, opts, _spacing, nuisance_unit))
-            d.module_check = mc.conflict(best, refit, prof[0] if prof else None, codes_x, target,
-                                         opts.interval_level or 0.95, counts)
-            d.module_check["words"] = mc.words(d.verdict, d.module_check)
-            n_probe += d.module_check["simulations"]
-            if d.module_check["conflict"]:
-                warnings.append(d.module_check["words"])
-                effs_b = [fx.get(n) for n in best.changes]
-                used = _candidate(best.name, effs_b, refit, target, S0, bic0, gap0, opts,
-                                  best.nfev + d.module_check["simulations"])
-                used.decision = {"fit_channels": "all", "delta_bic": best.criterion["delta_vs_baseline"],
-                                 "shrinkage": best.shrinkage, "shrinkage_explained": best.shrinkage_explained,
-                                 "meets_criteria": True}
-                used.fit_channels = list(codes_x)
-                d.replace_verdict(used)
-                fc = list(codes_x)
-                if counts is not None:
-                    counts = ex.map(iv.counts_task, [(nuisance_scenario(scenario, used.nuisance), used.changes,
-                                                      target, opts)])[0]
-                    n_probe += 1
+        fc, counts, n = _module_check(d, scenario, target, opts, ex, counts, S0, bic0, gap0, say)
+        n_probe += n
         if opts.interval_level > 0:
             say(f"the verdict's {100 * opts.interval_level:g}% likelihood-ratio intervals")
             best = d.best()
@@ -943,7 +921,6 @@ def diagnose(test, scenario, effect_names=None, options: DiagnoseOptions | None 
             best.intervals = iv.intervals(best, probes, energies, target, target.scenario, opts.interval_level,
                                           counts)
             n_probe += len(probes)
-    d.warnings = warnings
     if val is not None:
         sims = {"baseline": val.base}
         if d.best() is not None:
@@ -960,6 +937,38 @@ def diagnose(test, scenario, effect_names=None, options: DiagnoseOptions | None 
                 "simulations": 1 + base_fit["nfev"] + len(jobs) + sum(f["nfev"] for f in fits) + n_pair_sims
                 + (2 + opts.mc_samples if val is not None else 0) + n_probe}
     return d
+
+
+def _module_check(d, scenario, target, opts, ex, counts, S0, bic0, gap0, say):
+    """The verdict refitted on the channels it acts through (diagnose.module_conflict; module docstring, "Module
+    check"): d.module_check, and on a conflict a warning and the verdict's candidate replaced by the refit's
+    (decided as before). Returns the channels of the verdict's intervals (None: all), the effective samples there
+    at its fit and the simulations run."""
+    best = d.best()
+    fc = fit_codes(target, [fx.get(n) for n in best.changes], opts)
+    codes_x = mc.applies(best, target, opts, fit_codes)
+    if not codes_x:
+        return fc, counts, 0
+    say("the verdict refitted on the channels it acts through")
+    refit, *prof = ex.map(refine_task, mc.refit_args(best, scenario, target, opts, _spacing, nuisance_unit))
+    d.module_check = mc.conflict(best, refit, prof[0] if prof else None, codes_x, target,
+                                 opts.interval_level or 0.95, counts)
+    d.module_check["words"] = mc.words(d.verdict, d.module_check)
+    n = d.module_check["simulations"]
+    if not d.module_check["conflict"]:
+        return fc, counts, n
+    used = _candidate(best.name, [fx.get(k) for k in best.changes], refit, target, S0, bic0, gap0, opts,
+                      best.nfev + n)
+    used.decision = {"fit_channels": "all", "delta_bic": best.criterion["delta_vs_baseline"],
+                     "shrinkage": best.shrinkage, "shrinkage_explained": best.shrinkage_explained,
+                     "meets_criteria": True}
+    used.fit_channels = list(codes_x)
+    d.replace_verdict(used)
+    d.warnings += [d.module_check["words"]] + [w for w in used.warnings if w not in d.warnings]
+    if counts is not None:
+        counts = ex.map(iv.counts_task, [(nuisance_scenario(scenario, used.nuisance), used.changes, target, opts)])[0]
+        n += 1
+    return list(codes_x), counts, n
 
 
 def confounding_warnings(cands, opts, target):

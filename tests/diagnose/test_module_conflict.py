@@ -94,3 +94,25 @@ def test_a_refitted_verdict_replaces_its_candidate_and_keeps_its_decision():
     assert meets(used, opts) and not meets(_cand(EFF, shrinkage_explained=0.1), opts)
     d.replace_verdict(used)
     assert d.best() is used and d.effects[1] is b and d.best().parameters == {"x": 2.0}
+
+
+def test_on_a_conflict_the_verdict_reports_the_acting_channels_fit():
+    from drake_railcrash.diagnose.attribution import Diagnosis, Executor, _candidate, _module_check
+    opts = replace(DiagnoseOptions(), nuisance=False, max_nfev=40)
+    target = _target(opts, 0.5)
+    eff = fx.get(EFF)
+    start = list(eff.to_unit({"rate_coefficient": 0.05, "rate_exponent": 1.0}))
+    S0 = target.energies(target.simulate(None, {EFF: {"rate_coefficient": 0.0, "rate_exponent": 1.0}}, opts))
+    S_ref = target.energies(target.simulate(None, {EFF: eff.from_unit(start)}, opts))
+    f = refine_task(None, [EFF], start, target, opts, S_ref, np.ones(2))
+    bic0, gap0 = target.bic(S0, 0), target.gap(S0)
+    best = _candidate(EFF, [eff], f, target, S0, bic0, gap0, opts, 0)
+    d = Diagnosis(verdict=EFF, effects=[best], pair=None, baseline={}, target=target, scenario=None, options=opts)
+    fc, counts, n = _module_check(d, None, target, opts, Executor(None), None, S0, bic0, gap0, lambda m: None)
+    used = d.best()
+    assert d.module_check["conflict"] and fc == [X] and counts is None and n == d.module_check["simulations"] > 2
+    assert used is not best and used.fit_channels == [X] and used.decision["meets_criteria"]
+    assert _increase(used.changes) == pytest.approx(TRUE_INCREASE, rel=0.02)
+    assert _increase(best.changes) < 0.8 * TRUE_INCREASE
+    assert d.module_check["all_channel_parameters"] == best.parameters
+    assert d.warnings == [d.module_check["words"]]
