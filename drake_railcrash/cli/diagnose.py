@@ -216,6 +216,10 @@ def format_diagnosis(d):
         lines.append(f"  {c.name:36s} {c.criterion['delta_vs_baseline']:9.1f} {c.gap_after:10.4g} "
                      f"{100 * c.shrinkage:6.1f}% {'ok' if c.passes_noise else 'no':>5s} {uv:>8s}  {par}")
     best = d.best()
+    if best is not None and best.decision:
+        dec = best.decision
+        lines.append(f"  decided on the all-channel fit (dBIC {dec['delta_bic']:.1f}, explained shrinkage "
+                     f"{100 * dec['shrinkage_explained']:.1f}%); reported: the fit on {', '.join(best.fit_channels)}")
     if best is not None and best.intervals:
         lines.append(f"  {100 * best.intervals['level']:g}% intervals ({best.intervals['method']}): "
                      + "; ".join(iv_words(k, x) for k, x in best.intervals["parameters"].items()))

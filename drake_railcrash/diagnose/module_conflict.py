@@ -79,11 +79,14 @@ def words(name, rec):
     full = fmt(rec["all_channel_shared_parameters"] or rec["all_channel_parameters"])
     dirs = "".join(sorted({c[14:15] for c in rec["channels"]}))
     if rec["conflict"]:
+        why = (f"The other channels pull the parameters (they lose {rec['d_other']:.1f} at the {dirs} channels' "
+               "values): the model's response there differs in form from the test's (model-form error)"
+               if rec["d_other"] > 0 else
+               f"The other channels fit the {dirs} channels' values as well (they gain {-rec['d_other']:.1f}): the "
+               "all-channel fit had stopped short of them")
         return (f"{name}: the {dirs} channels alone reject the all-channel parameters (profile likelihood ratio "
                 f"{rec['d_acting']:.1f} > {rec['threshold']:.1f}, {100 * rec['level']:g}%): fitted on them, "
-                f"{own}; on all channels, {full}. The other channels pull the parameters (they lose "
-                f"{rec['d_other']:.1f} at the {dirs} channels' values): the model's response there differs in "
-                "form from the test's (model-form error); the verdict reports the values of the {dirs} channels")
+                f"{own}; on all channels, {full}. {why}; the verdict reports the {dirs} channels' fit")
     return (f"{name}: fitted on the {dirs} channels alone, {own} (all channels: {full}; likelihood ratio "
             f"{rec['d_acting']:.1f} <= {rec['threshold']:.1f}): the channels agree")
 

@@ -187,7 +187,11 @@ def html_report(d, overlay_png=None):
                      f"1) and {net} u<sub>val</sub> net over all channels (more than {pt['net_threshold']:.3g}): "
                      f"{'a second cause' if pt['passes'] else 'not a second cause'}.</p>")
     if d.module_check:
-        parts.append(f"<h2>The verdict on the channels it acts through</h2><p>{e(d.module_check['words'])}</p>")
+        dec = best.decision if best is not None else None
+        how = (f" The verdict was decided on its all-channel fit (&Delta;BIC {dec['delta_bic']:.1f}, explained "
+               f"shrinkage {100 * dec['shrinkage_explained']:.1f}%); the table gives its fit on "
+               f"{e(', '.join(best.fit_channels))}." if dec else "")
+        parts.append(f"<h2>The verdict on the channels it acts through</h2><p>{e(d.module_check['words'])}.{how}</p>")
     if d.warnings:
         parts.append("<h2>Warnings</h2><ul>" + "".join(f"<li>{e(w)}</li>" for w in d.warnings) + "</ul>")
     if d.unexplained:

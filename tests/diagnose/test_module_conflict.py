@@ -47,7 +47,9 @@ def test_a_wrong_vertical_form_is_a_conflict_and_the_acting_channels_give_the_tr
     assert rec["d_acting"] == pytest.approx(target.neg2loglik(best.S, [X]) - target.neg2loglik(refit["S"], [X]))
     assert rec["simulations"] == refit["nfev"] > 2
     assert rec["threshold"] == pytest.approx(5.991, abs=1e-3)
-    assert "reject" in mc.words(EFF, rec) and "model-form" in mc.words(EFF, rec)
+    w = mc.words(EFF, rec)
+    assert "reject" in w and "model-form" in w and "the X channels' fit" in w and "{" not in w
+    assert "stopped short" in mc.words(EFF, {**rec, "d_other": -1.0})
 
 
 def test_the_models_own_form_is_no_conflict():
