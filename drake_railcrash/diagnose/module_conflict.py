@@ -15,11 +15,14 @@ the rise of -2 ln L over the acting channels (sum_c m_c ln S_c, m_c the residual
 intervals' where known, else the ranking's counts) when the effects' parameters are held at the all-channel fit
 and only the measurement nuisance is refitted on those channels: chi-square with k, the effects' parameter count,
 if the model were of the test's form (the nuisance, refitted on both sides, does not count). D_other is what
-the other channels lose at the acting channels' parameters. D_acting above chi2_k(interval_level) is a conflict
-between the two modules of the likelihood, the diagnostic of a misspecified one ("cut" feedback: Liu, Bayarri and
-Berger, Modularization in Bayesian analysis, with emphasis on analysis of computer models, Bayesian Analysis 4(1),
-2009): it is a warning, and the verdict then reports the acting channels' fit (attribution, "Module check"); its
-ranking and acceptance stay the all-channel fit's.
+the other channels lose at the acting channels' parameters. Both above chi2_k(interval_level), each module
+rejecting the other's values, is a conflict between the two modules of the likelihood, the diagnostic of a
+misspecified one ("cut" feedback: Liu, Bayarri and Berger, Modularization in Bayesian analysis, with emphasis on
+analysis of computer models, Bayesian Analysis 4(1), 2009): it is a warning, and the verdict then reports the
+acting channels' fit (attribution, "Module check"); its ranking and acceptance stay the all-channel fit's. D_acting
+alone above it, the other channels accepting the acting channels' values, is no conflict: the all-channel
+refinement stopped short of a point both accept (in the model's own tests, whose form is right, half the checks
+see that: its refinement takes at most max_nfev steps).
 """
 from __future__ import annotations
 
@@ -67,7 +70,7 @@ def conflict(best, refit, profile, codes, target, level, counts=None):
     return {"channels": list(codes), "parameters": params, "shared_parameters": shared,
             "all_channel_parameters": dict(best.parameters), "all_channel_shared_parameters": dict(best.shared),
             "nuisance": dict(refit.get("nuisance") or {}), "d_acting": max(d_act, 0.0),
-            "threshold": thr, "level": level, "d_other": d_oth, "conflict": bool(d_act > thr),
+            "threshold": thr, "level": level, "d_other": d_oth, "conflict": bool(d_act > thr and d_oth > thr),
             "simulations": int(refit["nfev"] + profile["nfev"])}
 
 
@@ -79,17 +82,18 @@ def words(name, rec):
     full = fmt(rec["all_channel_shared_parameters"] or rec["all_channel_parameters"])
     dirs = "".join(sorted({c[14:15] for c in rec["channels"]}))
     if rec["conflict"]:
-        why = (f"The other channels pull the parameters (they lose {rec['d_other']:.1f} at the {dirs} channels' "
-               "values): the model's response there differs in form from the test's (model-form error)"
-               if rec["d_other"] > 0 else
-               f"The other channels fit the {dirs} channels' values as well (they gain {-rec['d_other']:.1f}): the "
-               "all-channel fit had stopped short of them")
         return (f"{name}: the {dirs} channels alone reject the all-channel parameters (profile likelihood ratio "
                 f"{rec['d_acting']:.1f} > {rec['threshold']:.1f}, {100 * rec['level']:g}%): fitted on them, "
-                f"{own}; on all channels, {full}. {why}; the verdict reports the {dirs} channels' fit")
+                f"{own}; on all channels, {full}. The other channels reject those values in turn (they lose "
+                f"{rec['d_other']:.1f} at them): the model's response there differs in form from the test's "
+                f"(model-form error); the verdict reports the {dirs} channels' fit")
+    if rec["d_acting"] > rec["threshold"]:
+        return (f"{name}: fitted on the {dirs} channels alone, {own} (all channels: {full}; likelihood ratio "
+                f"{rec['d_acting']:.1f} > {rec['threshold']:.1f}), and the other channels accept those values "
+                f"(they {'lose' if rec['d_other'] > 0 else 'gain'} {abs(rec['d_other']):.1f}, within "
+                f"{rec['threshold']:.1f}): no conflict; the all-channel fit had stopped short of them")
     return (f"{name}: fitted on the {dirs} channels alone, {own} (all channels: {full}; likelihood ratio "
             f"{rec['d_acting']:.1f} <= {rec['threshold']:.1f}): the channels agree")
-
 
 def refit_args(best, scenario, target, opts, spacing_of, nuisance_unit):
     """refine_task's arguments for the refit and for the profile fit (the nuisance alone, the effects held at the

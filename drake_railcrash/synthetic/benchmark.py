@@ -144,7 +144,8 @@ def run_benchmark(out_dir, seeds=5, effect_names=None, options=None, client=None
                "ranking": [(c.name, c.criterion["delta_vs_baseline"], c.shrinkage) for c in d.effects],
                "gap_before": d.baseline["gap"], "shrinkage": best.shrinkage if best else 0.0,
                "holdout": d.holdout, "seconds": time.perf_counter() - t1, "simulations": d.timing["simulations"],
-               "module_conflict": d.module_check["conflict"] if d.module_check else None}
+               "module_conflict": d.module_check["conflict"] if d.module_check else None,
+               "module_check": d.module_check}
         if fitted and d.module_check:
             own = d.module_check["parameters"]
             row["primary_error_acting"] = _primary_error(a, own, sc, _relative_errors(a, own))[1]

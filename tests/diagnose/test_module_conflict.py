@@ -49,7 +49,7 @@ def test_a_wrong_vertical_form_is_a_conflict_and_the_acting_channels_give_the_tr
     assert rec["threshold"] == pytest.approx(5.991, abs=1e-3)
     w = mc.words(EFF, rec)
     assert "reject" in w and "model-form" in w and "the X channels' fit" in w and "{" not in w
-    assert "stopped short" in mc.words(EFF, {**rec, "d_other": -1.0})
+    assert "stopped short" in mc.words(EFF, {**rec, "d_other": -1.0, "conflict": False})
 
 
 def test_the_models_own_form_is_no_conflict():
@@ -118,3 +118,21 @@ def test_on_a_conflict_the_verdict_reports_the_acting_channels_fit():
     assert _increase(best.changes) < 0.8 * TRUE_INCREASE
     assert d.module_check["all_channel_parameters"] == best.parameters
     assert d.warnings == [d.module_check["words"]]
+
+
+def test_a_conflict_is_each_module_rejecting_the_others_values():
+    opts = replace(DiagnoseOptions(), nuisance=False)
+    target = _target(opts, 1.0)
+    best = SimpleNamespace(changes={EFF: {"rate_coefficient": 0.1, "rate_exponent": 1.0}}, S={X: 2.0, Z: 1.0},
+                           parameters={}, shared={}, nuisance={})
+
+    def check(S_refit):
+        refit = {"S": S_refit, "changes": best.changes, "nfev": 3}
+        return mc.conflict(best, refit, None, [X], target, 0.95)
+    stopped_short = check({X: 1.0, Z: 1.0})
+    assert stopped_short["d_acting"] == pytest.approx(target.n_eff[X] * np.log(2.0)) > stopped_short["threshold"]
+    assert stopped_short["d_other"] == pytest.approx(0.0) and not stopped_short["conflict"]
+    assert "no conflict" in mc.words(EFF, stopped_short)
+    both = check({X: 1.0, Z: 2.0})
+    assert both["conflict"] and both["d_other"] == pytest.approx(target.n_eff[Z] * np.log(2.0))
+    assert not check({X: 1.9, Z: 2.0})["conflict"]
