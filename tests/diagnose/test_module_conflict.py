@@ -130,7 +130,8 @@ def test_a_conflict_is_each_module_rejecting_the_others_values():
         refit = {"S": S_refit, "changes": best.changes, "nfev": 3}
         return mc.conflict(best, refit, None, [X], target, 0.95)
     stopped_short = check({X: 1.0, Z: 1.0})
-    assert stopped_short["d_acting"] == pytest.approx(target.n_eff[X] * np.log(2.0)) > stopped_short["threshold"]
+    assert stopped_short["d_acting"] == pytest.approx(target.n_eff[X] * np.log(2.0))
+    assert stopped_short["d_acting"] > stopped_short["threshold"]
     assert stopped_short["d_other"] == pytest.approx(0.0) and not stopped_short["conflict"]
     assert "no conflict" in mc.words(EFF, stopped_short)
     both = check({X: 1.0, Z: 2.0})
