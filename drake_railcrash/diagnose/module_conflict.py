@@ -22,7 +22,8 @@ analysis of computer models, Bayesian Analysis 4(1), 2009): it is a warning, and
 acting channels' fit (attribution, "Module check"); its ranking and acceptance stay the all-channel fit's. D_acting
 alone above it, the other channels accepting the acting channels' values, is no conflict: the all-channel
 refinement stopped short of a point both accept (in the model's own tests, whose form is right, half the checks
-see that: its refinement takes at most max_nfev steps).
+see that: its refinement takes at most max_nfev steps). The statistics are not calibrated: in those tests 3 of 20
+checks conflict (docs/diagnosis.md, "The module check"), where a 95% test of each side would give well under 1.
 """
 from __future__ import annotations
 
@@ -85,8 +86,9 @@ def words(name, rec):
         return (f"{name}: the {dirs} channels alone reject the all-channel parameters (profile likelihood ratio "
                 f"{rec['d_acting']:.1f} > {rec['threshold']:.1f}, {100 * rec['level']:g}%): fitted on them, "
                 f"{own}; on all channels, {full}. The other channels reject those values in turn (they lose "
-                f"{rec['d_other']:.1f} at them): the model's response there differs in form from the test's "
-                f"(model-form error); the verdict reports the {dirs} channels' fit")
+                f"{rec['d_other']:.1f} at them): a sign that the model's response there differs in form from the "
+                "test's (model-form error; fits that stopped short can look the same); the verdict reports the "
+                f"{dirs} channels' fit")
     if rec["d_acting"] > rec["threshold"]:
         return (f"{name}: fitted on the {dirs} channels alone, {own} (all channels: {full}; likelihood ratio "
                 f"{rec['d_acting']:.1f} > {rec['threshold']:.1f}), and the other channels accept those values "
