@@ -219,7 +219,8 @@ def format_diagnosis(d):
     if best is not None and best.decision:
         dec = best.decision
         lines.append(f"  decided on the all-channel fit (dBIC {dec['delta_bic']:.1f}, explained shrinkage "
-                     f"{100 * dec['shrinkage_explained']:.1f}%); reported: the fit on {', '.join(best.fit_channels)}")
+                     f"{100 * dec['shrinkage_explained']:.1f}%); reported: the fit on "
+                     + ", ".join(best.fit_channels))
     if best is not None and best.intervals:
         lines.append(f"  {100 * best.intervals['level']:g}% intervals ({best.intervals['method']}): "
                      + "; ".join(iv_words(k, x) for k, x in best.intervals["parameters"].items()))

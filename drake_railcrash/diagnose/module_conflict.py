@@ -21,7 +21,7 @@ misspecified one ("cut" feedback: Liu, Bayarri and Berger, Modularization in Bay
 analysis of computer models, Bayesian Analysis 4(1), 2009): it is a warning, and the verdict then reports the
 acting channels' fit (attribution, "Module check"); its ranking and acceptance stay the all-channel fit's. D_acting
 alone above it, the other channels accepting the acting channels' values, is no conflict: the all-channel
-refinement stopped short of a point both accept (in the model's own tests, whose form is right, half the checks
+refinement stopped short of a point both accept (in the model's own tests, whose form is right, 7 of 20 checks
 see that: its refinement takes at most max_nfev steps). The statistics are not calibrated: in those tests 3 of 20
 checks conflict (docs/diagnosis.md, "The module check"), where a 95% test of each side would give well under 1.
 """
@@ -48,9 +48,8 @@ def applies(best, target, opts, fit_codes):
 def conflict(best, refit, profile, codes, target, level, counts=None):
     """The check's record from the verdict `best` (an attribution.Candidate), its refit on `codes` and the
     profile fit there (the nuisance alone, the effects held at best's values; refine_task dicts; None without a
-    nuisance: best itself; counts: each
-    channel's effective samples, None: the target's): both parameter sets, their shared forms, D_acting, its
-    threshold, D_other, the verdict."""
+    nuisance: best itself; counts: each channel's effective samples, None: the target's): both parameter sets,
+    their shared forms, D_acting, its threshold, D_other, the verdict."""
     others = [c for c in target.codes if c not in codes]
     profile = profile or {"S": best.S, "nfev": 0}
     m = {c: (counts or {}).get(c, target.n_eff[c]) for c in target.codes}
@@ -97,10 +96,11 @@ def words(name, rec):
     return (f"{name}: fitted on the {dirs} channels alone, {own} (all channels: {full}; likelihood ratio "
             f"{rec['d_acting']:.1f} <= {rec['threshold']:.1f}): the channels agree")
 
+
 def refit_args(best, scenario, target, opts, spacing_of, nuisance_unit):
     """refine_task's arguments for the refit and for the profile fit (the nuisance alone, the effects held at the
-    verdict's values; none without a nuisance: the verdict's fit is its own profile), both from the verdict's fit (effects' unit coordinates, then the nuisance's), one grid
-    spacing around it, on the acting channels."""
+    verdict's values; none without a nuisance: the verdict's fit is its own profile), both from the verdict's fit
+    (effects' unit coordinates, then the nuisance's), one grid spacing around it, on the acting channels."""
     from dataclasses import replace
     names = list(best.changes)
     u_nz = list(nuisance_unit(opts, best.nuisance))

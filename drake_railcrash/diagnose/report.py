@@ -191,7 +191,8 @@ def html_report(d, overlay_png=None):
         how = (f" The verdict was decided on its all-channel fit (&Delta;BIC {dec['delta_bic']:.1f}, explained "
                f"shrinkage {100 * dec['shrinkage_explained']:.1f}%); the table gives its fit on "
                f"{e(', '.join(best.fit_channels))}." if dec else "")
-        parts.append(f"<h2>The verdict on the channels it acts through</h2><p>{e(d.module_check['words'])}.{how}</p>")
+        parts.append("<h2>The verdict on the channels it acts through</h2>"
+                     f"<p>{e(d.module_check['words'])}.{how}</p>")
     if d.warnings:
         parts.append("<h2>Warnings</h2><ul>" + "".join(f"<li>{e(w)}</li>" for w in d.warnings) + "</ul>")
     if d.unexplained:

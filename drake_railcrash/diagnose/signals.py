@@ -205,7 +205,8 @@ def _code_digest():
     channels, the effects' changes): each module's syntax tree without its docstrings, so a change to a law
     invalidates every cached run and an edit of its prose does not."""
     root = Path(__file__).resolve().parents[1]
-    return source_digest(root, {p for d in CODE_DIRS for p in (root / d).rglob("*.py")} | {root / f for f in CODE_FILES})
+    files = {p for d in CODE_DIRS for p in (root / d).rglob("*.py")} | {root / f for f in CODE_FILES}
+    return source_digest(root, files)
 
 
 def source_digest(root, files):

@@ -1,8 +1,9 @@
 """The pair path and the report: a test hiding coupler slack and extra coupler damping together (the model's own
 synthetic test, the damping put in the scenario the generator runs) is named as the pair from the joint grid, each
 parameter near its hidden value in the shared units (joint slack = 2 x per-gear slack; joint damping = per-gear
-damping / 2), also on the longitudinal channels alone (the module check); a successful CLI run on the published single-car test writes diagnosis.json and diagnosis.html that
-agree with the verdict (a pair is never shown accepted unless it is the verdict; the header names the file)."""
+damping / 2), also on the longitudinal channels alone (the module check); a successful CLI run on the published
+single-car test writes diagnosis.json and diagnosis.html that agree with the verdict (a pair is never shown
+accepted unless it is the verdict; the header names the file)."""
 import json
 import re
 
