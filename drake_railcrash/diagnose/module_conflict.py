@@ -11,19 +11,20 @@ profile likelihood ratio of the effects' parameters on those channels,
 
     D_acting = -2 ln L_acting(all-channel parameters, nuisance refitted) - (-2 ln L_acting(own fit)),
 
-the rise of -2 ln L over the acting channels (sum_c m_c ln S_c, m_c the residual's effective samples as the
-intervals' where known, else the ranking's counts) when the effects' parameters are held at the all-channel fit
-and only the measurement nuisance is refitted on those channels: chi-square with k, the effects' parameter count,
-if the model were of the test's form (the nuisance, refitted on both sides, does not count). D_other is what
-the other channels lose at the acting channels' parameters. Both above chi2_k(interval_level), each module
-rejecting the other's values, is a conflict between the two modules of the likelihood, the diagnostic of a
-misspecified one ("cut" feedback: Liu, Bayarri and Berger, Modularization in Bayesian analysis, with emphasis on
-analysis of computer models, Bayesian Analysis 4(1), 2009): it is a warning, and the verdict then reports the
-acting channels' fit (attribution, "Module check"); its ranking and acceptance stay the all-channel fit's. D_acting
-alone above it, the other channels accepting the acting channels' values, is no conflict: the all-channel
-refinement stopped short of a point both accept (in the model's own tests, whose form is right, 7 of 20 checks
-see that: its refinement takes at most max_nfev steps). The statistics are not calibrated: in those tests 3 of 20
-checks conflict (docs/diagnosis.md, "The module check"), where a 95% test of each side would give well under 1.
+the rise of -2 ln L over the acting channels, sum_c m_c ln(S_c + U_c) (m_c the residual's effective samples as
+the intervals' where known, else the ranking's counts; U_c the channel's validation uncertainty, diagnose.validation,
+when known), when the effects' parameters are held at the all-channel fit and only the measurement nuisance is
+refitted on those channels: chi-square with k, the effects' parameter count, if the model were of the test's form
+(the nuisance, refitted on both sides, does not count). U_c in the variance: a change of residual energy within the
+validation uncertainty is not resolved (ASME V&V 20, as in the noise-floor test). D_other is what the other
+channels lose at the acting channels' parameters. Both above chi2_k(interval_level), each module rejecting the
+other's values, is a conflict between the two modules of the likelihood, the diagnostic of a misspecified one
+("cut" feedback: Liu, Bayarri and Berger, Modularization in Bayesian analysis, with emphasis on analysis of
+computer models, Bayesian Analysis 4(1), 2009): it is a warning, and the verdict then reports the acting
+channels' fit (attribution, "Module check"); its ranking and acceptance stay the all-channel fit's. D_acting alone
+above it, the other channels accepting the acting channels' values, is no conflict: the all-channel refinement
+stopped short of a point both accept. Calibration, in the model's own tests (form right): 1 of 20 checks conflict
+at 95% (3 of 20 without U_c); docs/diagnosis.md, "The module check".
 """
 from __future__ import annotations
 
@@ -54,8 +55,10 @@ def conflict(best, refit, profile, codes, target, level, counts=None):
     profile = profile or {"S": best.S, "nfev": 0}
     m = {c: (counts or {}).get(c, target.n_eff[c]) for c in target.codes}
 
+    U = target.U or {}
+
     def ll(S, cs):
-        return float(sum(m[c] * np.log(max(S[c], 1e-300)) for c in cs))
+        return float(sum(m[c] * np.log(max(S[c] + U.get(c, 0.0), 1e-300)) for c in cs))
     d_act = ll(profile["S"], codes) - ll(refit["S"], codes)
     d_oth = ll(refit["S"], others) - ll(best.S, others)
     k = sum(len(fx.get(n).parameters) for n in best.changes)

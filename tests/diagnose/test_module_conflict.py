@@ -137,3 +137,16 @@ def test_a_conflict_is_each_module_rejecting_the_others_values():
     both = check({X: 1.0, Z: 2.0})
     assert both["conflict"] and both["d_other"] == pytest.approx(target.n_eff[Z] * np.log(2.0))
     assert not check({X: 1.9, Z: 2.0})["conflict"]
+
+
+def test_a_difference_within_the_validation_uncertainty_is_no_conflict():
+    opts = replace(DiagnoseOptions(), nuisance=False)
+    target = _target(opts, 1.0)
+    best = SimpleNamespace(changes={EFF: {"rate_coefficient": 0.1, "rate_exponent": 1.0}}, S={X: 2.0, Z: 1.0},
+                           parameters={}, shared={}, nuisance={})
+    refit = {"S": {X: 1.0, Z: 2.0}, "changes": best.changes, "nfev": 3}
+    assert mc.conflict(best, refit, None, [X], target, 0.95)["conflict"]
+    target.U = {X: 100.0, Z: 100.0}
+    rec = mc.conflict(best, refit, None, [X], target, 0.95)
+    assert not rec["conflict"]
+    assert rec["d_acting"] == pytest.approx(target.n_eff[X] * np.log(102.0 / 101.0))
