@@ -86,13 +86,13 @@ analysis of computer models, Bayesian Analysis 4(1), 2009). Pairs: the union of 
 
 Module check (diagnose.module_conflict): the verdict of an effect that acts through some directions only is refitted
 on their channels alone (from its fit, with the nuisance); if those channels reject the all-channel parameters
-(profile likelihood ratio above chi2_k at interval_level) and the other channels reject the acting channels' values
-in turn, the other channels' response may differ in form from the test's, and a warning says so with both
-parameter sets (`module_check` in diagnosis.json). Then the verdict reports the acting channels' fit (its
-parameters, gaps, likelihood-ratio intervals on those channels, held-out test; `fit_channels`), a pre-test
-estimator: the efficient all-channel fit where the channels agree, the one robust to the other channels' form
-where they do not (the specification test of Hausman, Econometrica 46(6), 1978, in likelihood-ratio form). The
-decision (ranking, acceptance) stays the all-channel fit's (`decided_on`).
+(profile likelihood ratio above chi2_k at interval_level, the validation uncertainty in the variance) and the other
+channels reject the acting channels' values in turn, the other channels' response may differ in form from the
+test's, and a warning says so with both parameter sets (`module_check` in diagnosis.json). Then the verdict reports
+the acting channels' fit (its parameters, gaps, likelihood-ratio intervals on those channels, held-out test;
+`fit_channels`), a pre-test estimator: the efficient all-channel fit where the channels agree, the one robust to
+the other channels' form where they do not (the specification test of Hausman, Econometrica 46(6), 1978, in
+likelihood-ratio form). The decision (ranking, acceptance) stays the all-channel fit's (`decided_on`).
 
 A quantities-only test (published_tests: peak and mean force, crush, recovery, rise, SIVs, ...) is diagnosed the
 same way with the residual vector (sim - test) / tolerance of its quantities (a known variance: -2 ln L = sum r^2).
