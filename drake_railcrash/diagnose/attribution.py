@@ -495,16 +495,11 @@ def _candidate(name, effs, fit, target, S0, bic0, gap0, opts, nfev_grid):
     gap1 = target.gap(S)
     stat = target.noise_statistic(S0, S)
     thr = float(chi2.ppf(1 - opts.noise_p, k))
-    params = dict(fit["changes"][effs[0].name]) if len(effs) == 1 else \
-        {f"{e.name}.{kk}": v for e in effs for kk, v in fit["changes"][e.name].items()}
+    params, shared = fx.labelled({e.name: fit["changes"][e.name] for e in effs}, target.scenario)
     unc = _uncertainty(effs, fit["unit"], fit["jac"], fit["cost"], sum(target.n_eff.values()),
                        k + len(nuisance_parameters(opts)))
     g0c, g1c = target.gap_by_channel(S0), target.gap_by_channel(S)
     fixes = {c: {"gap_before": g0c[c], "gap_after": g1c[c]} for c in target.codes}
-    shared = {}
-    for e in effs:
-        sp = e.shared_parameters(fit["changes"][e.name], target.scenario) if target.scenario is not None else {}
-        shared.update(sp if len(effs) == 1 else {f"{e.name}.{kk}": v for kk, v in sp.items()})
     ratio = removal_ratio(target, S0, S)
     shr_x, chans_x = explained_shrinkage(target, S0, S)
     return Candidate(name=name, parameters=params, uncertainty=unc, S=S, k=k, bic=bic,

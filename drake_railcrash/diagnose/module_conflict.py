@@ -28,6 +28,8 @@ at 95% (3 of 20 without U_c); docs/diagnosis.md, "The module check".
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 from scipy.stats import chi2
 
@@ -39,7 +41,6 @@ def applies(best, target, opts, fit_codes):
     fit, every effect naming its directions, and other channels beside them), else None."""
     if best is None or target.p is None or opts.fit_channels != "all":
         return None
-    from dataclasses import replace
     codes = fit_codes(target, [fx.get(n) for n in best.changes], replace(opts, fit_channels="acting"))
     if not codes or set(codes) == set(target.codes):
         return None
@@ -63,13 +64,7 @@ def conflict(best, refit, profile, codes, target, level, counts=None):
     d_oth = ll(refit["S"], others) - ll(best.S, others)
     k = sum(len(fx.get(n).parameters) for n in best.changes)
     thr = float(chi2.ppf(level, k))
-    pair = len(best.changes) > 1
-    params, shared = {}, {}
-    for n, p in refit["changes"].items():
-        e = fx.get(n)
-        sp = e.shared_parameters(p, target.scenario) if target.scenario is not None else {}
-        params.update({f"{n}.{kk}" if pair else kk: v for kk, v in p.items()})
-        shared.update({f"{n}.{kk}" if pair else kk: v for kk, v in sp.items()})
+    params, shared = fx.labelled({n: refit["changes"][n] for n in best.changes}, target.scenario)
     return {"channels": list(codes), "parameters": params, "shared_parameters": shared,
             "all_channel_parameters": dict(best.parameters), "all_channel_shared_parameters": dict(best.shared),
             "nuisance": dict(refit.get("nuisance") or {}), "d_acting": max(d_act, 0.0),
@@ -104,7 +99,6 @@ def refit_args(best, scenario, target, opts, spacing_of, nuisance_unit):
     """refine_task's arguments for the refit and for the profile fit (the nuisance alone, the effects held at the
     verdict's values; none without a nuisance: the verdict's fit is its own profile), both from the verdict's fit
     (effects' unit coordinates, then the nuisance's), one grid spacing around it, on the acting channels."""
-    from dataclasses import replace
     names = list(best.changes)
     u_nz = list(nuisance_unit(opts, best.nuisance))
     u = [x for n in names for x in fx.get(n).to_unit(best.changes[n])] + u_nz

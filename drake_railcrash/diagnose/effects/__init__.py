@@ -79,3 +79,15 @@ def parse_sets(pairs, source="--set"):
 
 
 __all__ = ["Effect", "Parameter", "registry", "get", "select", "apply", "parse_sets"]
+
+
+def labelled(changes, scenario):
+    """(parameters, shared-form parameters) of fitted changes ({effect: parameters}), keys prefixed "effect."
+    when there are several effects (a pair); the shared form needs the scenario (None: {})."""
+    pair = len(changes) > 1
+    params, shared = {}, {}
+    for n, p in changes.items():
+        sp = get(n).shared_parameters(p, scenario) if scenario is not None else {}
+        params.update({f"{n}.{k}" if pair else k: v for k, v in p.items()})
+        shared.update({f"{n}.{k}" if pair else k: v for k, v in sp.items()})
+    return params, shared
