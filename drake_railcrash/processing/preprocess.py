@@ -9,11 +9,12 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.signal import resample_poly
 
 from drake_railcrash import units as u
 from drake_railcrash.errors import InputError
 from drake_railcrash.io.channels import CFC_OF_FILTER, Channel
-from drake_railcrash.processing.cfc import cfc_filter
+from drake_railcrash.processing.cfc import J211_DESIGN_FACTOR, cfc_filter
 
 PREFERENCE = "0ABCD"          # filter letters, least filtered first
 
@@ -111,9 +112,26 @@ def filter_chain(side_letter, test_letter, target):
 
 
 def apply_filters(x, dt, filters, source=None):
+    """The CFC classes `filters` (Hz) applied in turn to samples x at interval dt. A record sampled too slowly
+    for a class's digital design (SAE J211-1: the design frequency 2.0775 CFC below the Nyquist frequency; high-speed
+    film at 500 frames/s for a CFC 180 displacement) is filtered on its band-limited interpolation at an integer
+    multiple of its rate (`upsampling`) and read back at its own samples."""
     for c in filters:
-        x = cfc_filter(x, dt, c, source=source)
+        up = upsampling(dt, c)
+        if up == 1:
+            x = cfc_filter(x, dt, c, source=source)
+        else:
+            x = cfc_filter(resample_poly(x, up, 1, padtype="line"), dt / up, c, source=source)[::up]
     return x
+
+
+def upsampling(dt, cfc):
+    """1 if a record at interval dt admits CFC `cfc`'s digital design (processing.cfc), else the integer factor
+    that puts the design frequency at a fortieth of the sample rate or below, where the digital filter's response
+    is that of a record sampled at 10 kHz (within 0.2% at CFC 180 up to 150 Hz)."""
+    if J211_DESIGN_FACTOR * cfc * dt < 0.5:
+        return 1
+    return math.ceil(40.0 * J211_DESIGN_FACTOR * cfc * dt - 1e-9)
 
 
 def detection_channel(ch, test_letter, lead_s):
