@@ -582,6 +582,7 @@ class Diagnosis:
     comparison: dict | None = None
     timing: dict = field(default_factory=dict)
     test_source: str = ""
+    test_channels: dict = field(default_factory=dict)
     pairs: list = field(default_factory=list)
     validation: dict | None = None
     warnings: list = field(default_factory=list)
@@ -628,6 +629,7 @@ class Diagnosis:
         return {
             "verdict": self.verdict,
             "test": self.test_source,
+            "test_channels": self.test_channels,
             "scenario": {"name": self.scenario.name, "source": self.scenario.source,
                          "simulation": asdict(self.scenario.simulation)},
             "kind": t.kind,
@@ -650,6 +652,39 @@ class Diagnosis:
             "units": "parameter keys carry their units; gaps are fractions of the test's energy; validation "
                      "values SI (m/s^2, m, m/s)",
         }
+
+
+MIN_EVAL_S = 0.1
+
+
+def record_interval(tests, opts):
+    """(opts, notes): the interval of evaluation cut to the shortest record after time zero among the compared
+    channels of `tests` (TestData; quantity dicts are skipped) when that is shorter than opts.eval_s, to whole
+    10 ms, and a note saying so. A test recorded for less than MIN_EVAL_S after time zero is an InputError."""
+    from fnmatch import fnmatchcase
+
+    from drake_railcrash.diagnose.signals import detection_base
+    from drake_railcrash.processing.preprocess import impact_time, pick_channel
+    shortest = None
+    for test in tests:
+        if test is None or isinstance(test, dict):
+            continue
+        c1 = pick_channel(test.channels, detection_base(test.channels, test.source))
+        t0 = impact_time(c1, threshold_g=opts.threshold_g, noise_sigma=opts.noise_sigma, source=test.source).t0
+        for code, ch in test.channels.items():
+            if any(fnmatchcase(code, pat) for pat in opts.channels):
+                end = float(ch.time[-1] - t0)
+                if shortest is None or end < shortest[0]:
+                    shortest = (end, test.source, code)
+    if shortest is None or shortest[0] >= opts.eval_s - 1e-9:
+        return opts, []
+    end, source, code = shortest
+    if end < MIN_EVAL_S:
+        raise InputError(source, code, f"record ends {end:.4g} s after time zero; a diagnosis needs at least "
+                         f"{MIN_EVAL_S:g} s of it")
+    eval_s = math.floor(end * 100 + 1e-6) / 100
+    return replace(opts, eval_s=eval_s), [f"{code} of {source} ends {end:.4g} s after time zero: the interval of "
+                                          f"evaluation is {eval_s:g} s, not {opts.eval_s:g} s"]
 
 
 def make_target(test, scenario, opts, stations=None):
@@ -793,6 +828,9 @@ def diagnose(test, scenario, effect_names=None, options: DiagnoseOptions | None 
     say = log or (lambda m: None)
     if isinstance(test, dict):
         opts = replace(opts, eval_s=max(opts.eval_s, scenario.simulation.duration_s - opts.sim_margin_s))
+    opts, record_notes = record_interval([test, holdout], opts)
+    for note in record_notes:
+        say(note)
     t_start = time.perf_counter()
     ex = Executor(client)
     target = make_target(test, scenario, opts, stations)
@@ -885,7 +923,7 @@ def diagnose(test, scenario, effect_names=None, options: DiagnoseOptions | None 
         pair_test = pair_beyond_single(target, S0, accepted[0] if accepted else cands[0], pair, opts)
         if pair_test["passes"]:
             verdict = pair.name
-    warnings = nuisance_warnings(nz0, opts, "baseline")
+    warnings = record_notes + nuisance_warnings(nz0, opts, "baseline")
     warnings += confounding_warnings(cands + ([pair] if pair is not None else []), opts, target)
     d = Diagnosis(verdict=verdict, effects=cands, pair=pair, pairs=pairs,
                   baseline={"gap": gap0, "bic": bic0, "by_channel": target.gap_by_channel(S0), "nuisance": nz0,
@@ -893,7 +931,9 @@ def diagnose(test, scenario, effect_names=None, options: DiagnoseOptions | None 
                             "within_u_val": ({c: S0[c] <= target.U[c] for c in target.codes}
                                              if target.U is not None else None)},
                   target=target, scenario=scenario, options=opts, pair_test=pair_test,
-                  test_source=str(source) if source else _source_of(test))
+                  test_source=str(source) if source else _source_of(test),
+                  test_channels={"not_read": dict(getattr(test, "unread", {})),
+                                 "recoded": dict(getattr(test, "recoded", {}))})
     n_probe = 0
     d.warnings = warnings
     if d.best() is not None:
