@@ -138,8 +138,11 @@ def _read(path, scenario):
         return load_quantities(path, scenario)
     from drake_railcrash.compare.compare import check_conditions
     from drake_railcrash.diagnose.signals import detection_base
+    from drake_railcrash.io.channels import channel_notes
     from drake_railcrash.io.isomme import read_test
     data = read_test(path)
+    for note in channel_notes(data):
+        print(f"railcrash: note: {note}", file=sys.stderr)
     detection_base(data.channels, data.source)
     check_conditions(data, scenario)
     return data

@@ -71,7 +71,7 @@ from drake_railcrash.io.jsonsafe import finite
 from drake_railcrash.processing.cfc import integrate_displacement, integrate_velocity
 from drake_railcrash.processing.preprocess import (PREFERENCE, ImpactTime, apply_filters, detection_channel, filter_chain,
                                                  impact_time, pick_channel, prepare)
-from drake_railcrash.io.channels import TestData
+from drake_railcrash.io.channels import TestData, channel_notes
 from drake_railcrash.config.parameters import test_conditions
 from drake_railcrash.errors import InputError
 from drake_railcrash.processing.metrics import crush_summary, peak_and_mean, peak_times, work_integral
@@ -442,7 +442,7 @@ def _rate_channel(base, ts, ss, te, mask, rate, opts, phases, fixed, source):
 def compare(test: TestData, simulation: TestData, scenario, options: CompareOptions | None = None) -> Comparison:
     """Compares a test with a simulation of the scenario's conditions; see the module docstring."""
     o = options or CompareOptions()
-    warnings = check_conditions(test, scenario)
+    warnings = check_conditions(test, scenario) + channel_notes(test)
     cond = test_conditions(scenario)
     v_sim = simulation.info.get("impact_speed")
     if v_sim is not None and abs(v_sim - cond["speeds_mps"][0]) > SPEED_TOLERANCE * cond["speeds_mps"][0]:

@@ -168,6 +168,9 @@ def html_report(d, overlay_png=None):
              f"0-{d.options.band_hz:g} Hz" + (f", lateral and vertical accelerations 0-{d.options.rigid_band_hz:g} Hz"
                                                if d.options.rigid_band_hz else "")
              + f", 0-{d.options.eval_s:g} s).</p>",
+             *[f"<p>Test channels {e(k.replace('_', ' '))}: "
+               + e("; ".join(f"{c} ({r})" for c, r in v.items())) + ".</p>"
+               for k, v in (d.test_channels or {}).items() if v],
              "<h2>Candidates (best first; then the pairs)</h2>" + table(
                  ["effect", "fitted parameters &plusmn; 1 sd", "in shared units", "gap before", "gap after",
                   "shrinkage", "&Delta;BIC", "beats noise", "removes / u<sub>val</sub>", "meets criteria",

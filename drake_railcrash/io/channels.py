@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from fnmatch import fnmatchcase
 
 import numpy as np
@@ -131,16 +131,51 @@ class CodeFields:
                 + self.fine3 + self.dimension + self.direction + self.filter_letter)
 
 
-def _iso_undefined_components(code: str) -> list[str]:
+def _iso_info(code: str) -> dict:
+    """pyisomme's descriptions of a code's components (its log line for an undefined one silenced: the caller
+    reports it)."""
+    import logging
+
     from pyisomme import Code
 
-    iso = Code(code)
-    if iso.is_valid():
-        return []
+    log = logging.getLogger("pyisomme.code")
+    level = log.level
+    log.setLevel(logging.ERROR)
+    try:
+        return Code(code).get_info()
+    finally:
+        log.setLevel(level)
+
+
+def _iso_undefined_components(code: str) -> list[str]:
     names = ("Test Object", "Position", "Main Location", "Fine Location 1", "Fine Location 2",
              "Fine Location 3", "Physical Dimension", "Direction", "Filter Class")
-    defined = iso.get_info()
+    defined = _iso_info(code)
     return [name for name in names if name not in defined]
+
+
+def _split(code, file) -> CodeFields:
+    if not isinstance(code, str) or not _CODE_CHARS.fullmatch(code):
+        raise InputError(file, code, "channel code must be 16 characters from 0-9 and A-Z")
+    return CodeFields(code[0], code[1], code[2:6], code[6:8], code[8:10], code[10:12],
+                      code[12:14], code[14], code[15])
+
+
+def _outside_subset(f: CodeFields) -> str | None:
+    """Why a split code lies outside the subset this package reads and writes, or None."""
+    if not (f.test_object.isdigit() and f.test_object != "0") and f.test_object != TEST_OBJECT_BARRIER:
+        return f"test object {f.test_object!r} is neither a car '1'..'9' nor the barrier 'B'"
+    if f.main_location not in MAIN_LOCATIONS:
+        return f"main location {f.main_location!r} unknown; expected one of {sorted(MAIN_LOCATIONS)}"
+    if f.test_object == TEST_OBJECT_BARRIER and f.main_location != "FBAR":
+        return "test object 'B' (the fixed barrier) is read at main location FBAR only"
+    if f.dimension not in DIMENSIONS:
+        return f"physical dimension {f.dimension!r} unknown; expected one of {sorted(DIMENSIONS)}"
+    if f.direction not in DIRECTIONS:
+        return f"direction {f.direction!r} unknown; expected X, Y or Z"
+    if f.filter_letter not in CFC_OF_FILTER:
+        return f"filter class {f.filter_letter!r} unknown; expected 0, A, B, C or D"
+    return None
 
 
 def parse_code(code: str, file=None) -> CodeFields:
@@ -149,26 +184,78 @@ def parse_code(code: str, file=None) -> CodeFields:
     A code must be defined by the ISO/TS 13499 codification and lie in the subset this package
     reads and writes (see the module docstring).
     """
-    if not isinstance(code, str) or not _CODE_CHARS.fullmatch(code):
-        raise InputError(file, code, "channel code must be 16 characters from 0-9 and A-Z")
-    f = CodeFields(code[0], code[1], code[2:6], code[6:8], code[8:10], code[10:12],
-                   code[12:14], code[14], code[15])
-    if not (f.test_object.isdigit() and f.test_object != "0") and f.test_object != TEST_OBJECT_BARRIER:
-        raise InputError(file, code, f"test object {f.test_object!r} is neither a car '1'..'9' nor the barrier 'B'")
-    if f.main_location not in MAIN_LOCATIONS:
-        raise InputError(file, code, f"main location {f.main_location!r} unknown; expected one of {sorted(MAIN_LOCATIONS)}")
-    if (f.main_location == "FBAR") != (f.test_object == TEST_OBJECT_BARRIER):
+    f = _split(code, file)
+    if f.main_location == "FBAR" and f.test_object != TEST_OBJECT_BARRIER:
         raise InputError(file, code, "main location FBAR goes with test object 'B' and only with it (ISO/TS 13499)")
-    if f.dimension not in DIMENSIONS:
-        raise InputError(file, code, f"physical dimension {f.dimension!r} unknown; expected one of {sorted(DIMENSIONS)}")
-    if f.direction not in DIRECTIONS:
-        raise InputError(file, code, f"direction {f.direction!r} unknown; expected X, Y or Z")
-    if f.filter_letter not in CFC_OF_FILTER:
-        raise InputError(file, code, f"filter class {f.filter_letter!r} unknown; expected 0, A, B, C or D")
+    reason = _outside_subset(f)
+    if reason:
+        raise InputError(file, code, reason)
     undefined = _iso_undefined_components(code)
     if undefined:
         raise InputError(file, code, "not defined by ISO/TS 13499: " + ", ".join(undefined))
     return f
+
+
+# ISO/TS 13499 letters read as this package's own: the CFC classes of SAE J211:OCT88 / ISO 6487:1987 (E-H), and
+# data prefiltered above CFC 1000 (P: for the CFC 60-180 processing, a raw record); axes 1-3 are X, Y, Z in the
+# sign convention opposite to SAE J211's.
+_FILTER_AS = {"E": ("A", "CFC 1000 of SAE J211:OCT88"), "F": ("B", "CFC 600 of SAE J211:OCT88"),
+              "G": ("C", "CFC 180 of SAE J211:OCT88"), "H": ("D", "CFC 60 of SAE J211:OCT88"),
+              "P": ("0", "prefiltered above CFC 1000, a raw record for the CFC 60-180 processing")}
+_DIRECTION_AS = {"1": "X", "2": "Y", "3": "Z"}
+
+
+@dataclass(frozen=True)
+class Reading:
+    """How a channel of a test is read: as `code` with its values times `sign` (`note` says any recoding), or not
+    at all (`code` None, `note` the reason)."""
+
+    code: str | None
+    sign: float = 1.0
+    note: str = ""
+
+
+def reading_of(code: str, file=None) -> Reading:
+    """How a test's channel code is read. A code that ISO/TS 13499 does not define, or that breaks its rule for
+    the fixed barrier, is a defect (InputError). An ISO code of another quantity (an occupant, a strain, a rate of
+    rotation, a resultant, another test object) is not read, with the reason: a full-scale test records more than
+    the model simulates. Older CFC letters, prefiltered data and the divergent-sign axes are recoded."""
+    f = _split(code, file)
+    undefined = _iso_undefined_components(code)
+    if undefined:
+        raise InputError(file, code, "not defined by ISO/TS 13499: " + ", ".join(undefined))
+    if f.main_location == "FBAR" and f.test_object != TEST_OBJECT_BARRIER:
+        raise InputError(file, code, "main location FBAR goes with test object 'B' and only with it (ISO/TS 13499)")
+    notes, sign = [], 1.0
+    if f.filter_letter in _FILTER_AS:
+        letter, why = _FILTER_AS[f.filter_letter]
+        notes.append(f"filter class {f.filter_letter} ({why}) read as {letter}")
+        f = replace(f, filter_letter=letter)
+    if f.direction in _DIRECTION_AS:
+        axis = _DIRECTION_AS[f.direction]
+        notes.append(f"direction {f.direction} (opposite to the SAE J211 sign) read as {axis} with its sign reversed")
+        f, sign = replace(f, direction=axis), -1.0
+    reason = _outside_subset(f)
+    if reason:
+        return Reading(None, 1.0, _unread_reason(f, code))
+    return Reading(f.code, sign, "; ".join(notes))
+
+
+def _unread_reason(f: CodeFields, code: str) -> str:
+    info = _iso_info(code)
+
+    def said(name, value, read):
+        return f"{name.lower()} {value} ({info.get(name, '?')}); read are {read}"
+
+    if not (f.test_object.isdigit() and f.test_object != "0") and f.test_object != TEST_OBJECT_BARRIER:
+        return said("Test Object", f.test_object, "cars 1-9 and the fixed barrier B")
+    if f.main_location not in MAIN_LOCATIONS or f.test_object == TEST_OBJECT_BARRIER:
+        return said("Main Location", f.main_location, ", ".join(MAIN_LOCATIONS) + " (FBAR for test object B)")
+    if f.dimension not in DIMENSIONS:
+        return said("Physical Dimension", f.dimension, ", ".join(DIMENSIONS))
+    if f.direction not in DIRECTIONS:
+        return said("Direction", f.direction, "X, Y, Z (1, 2, 3 recoded)")
+    return said("Filter Class", f.filter_letter, "0, A-D (E-H, P recoded)")
 
 
 def channel_code(position, main="VEHC", fine1="CG", fine2="00", fine3="00", dimension="AC",
@@ -306,7 +393,9 @@ class Channel:
 
 @dataclass(eq=False)
 class TestData:
-    """A crash test (measured or simulated): channels by code, in file order, and test conditions."""
+    """A crash test (measured or simulated): channels by code, in file order, and test conditions; `unread`: the
+    file's channels not read ({code as in the file: reason}), `recoded`: those read under another code ({code in
+    the file: note})."""
 
     __test__ = False  # not a pytest class
 
@@ -314,6 +403,8 @@ class TestData:
     source: str
     channels: dict[str, Channel]
     info: dict = field(default_factory=dict)
+    unread: dict[str, str] = field(default_factory=dict)
+    recoded: dict[str, str] = field(default_factory=dict)
 
     def channel(self, pattern: str) -> Channel:
         """The one channel whose code matches `pattern` (exact code or fnmatch pattern with '?')."""
@@ -324,6 +415,38 @@ class TestData:
             raise InputError(self.source, pattern,
                              "no such channel" if not hits else f"ambiguous: {[c.code for c in hits]}")
         return hits[0]
+
+
+def readings_of(codes, file=None):
+    """({code: Reading} of the channels read, {code: reason} of those not read, {code: note} of those recoded)
+    for the channel codes of one test. A code the test holds itself is read before any recoded to it; of several
+    recoded to one code the first is read."""
+    readings, unread, recoded = {}, {}, {}
+    each = {code: reading_of(code, file) for code in codes}
+    taken = {code for code, r in each.items() if r.code == code}
+    for code, r in each.items():
+        if r.code is None:
+            unread[code] = r.note
+        elif r.code != code and r.code in taken:
+            unread[code] = f"read as {r.code}, which the test holds already"
+        else:
+            readings[code] = r
+            taken.add(r.code)
+            if r.code != code:
+                recoded[code] = f"{r.note}: {r.code}"
+    return readings, unread, recoded
+
+
+def channel_notes(data: TestData) -> list[str]:
+    """One line each for the channels of a test that were not read and those read under another code."""
+    out = []
+    if data.unread:
+        out.append(f"{len(data.unread)} channel(s) of {data.source} not read (a quantity the model does not "
+                   "simulate): " + "; ".join(f"{c} ({r})" for c, r in data.unread.items()))
+    if data.recoded:
+        out.append(f"{len(data.recoded)} channel(s) of {data.source} recoded: "
+                   + "; ".join(f"{c}: {n}" for c, n in data.recoded.items()))
+    return out
 
 
 def check_values(channel: Channel, file=None) -> None:

@@ -31,7 +31,7 @@ from pathlib import Path, PurePosixPath
 import numpy as np
 
 from drake_railcrash.io.channels import (SI_UNIT, UNITS, Channel, TestData, canonical_unit, check_values,
-                                      parse_code, unit_factor)
+                                      parse_code, reading_of, readings_of, unit_factor)
 from drake_railcrash.errors import InputError
 from drake_railcrash.io.atomic import replace_directory, write_bytes, write_text
 from drake_railcrash.units import LBM
@@ -394,7 +394,7 @@ def _read_info(mme, file) -> dict:
     return out
 
 
-def _channel_from_file(text: str, listed_code: str, listed_name: str, file) -> Channel:
+def _channel_from_file(text: str, listed_code: str, listed_name: str, file, reading=None) -> Channel:
     from pyisomme.errors import MalformedFileError
     from pyisomme.parsing import HEADER_LINE_PATTERN, parse_xxx
 
@@ -411,7 +411,8 @@ def _channel_from_file(text: str, listed_code: str, listed_name: str, file) -> C
     code = head.get("Channel code")
     if code != listed_code:
         raise InputError(file, listed_code, f"file holds channel code {code!r}, the channel list says {listed_code!r}")
-    fields = parse_code(code, file)
+    reading = reading or reading_of(code, file)
+    fields = parse_code(reading.code, file)
     if head.get("Reference channel") == "explicit" or (head.get("Sampling interval") is None
                                                      and head.get("Reference channel name") is not None):
         raise InputError(file, code, "explicit time channel not supported; need 'Sampling interval'")
@@ -440,8 +441,8 @@ def _channel_from_file(text: str, listed_code: str, listed_name: str, file) -> C
         raise InputError(file, code, f"non-finite value {data[bad[0]]!r} at sample {bad[0]}")
     name = head.get("Name of the channel")
     try:
-        ch = Channel(code, listed_name if name is None else str(name), canonical_unit(unit), t0, dt,
-                     data * factor)
+        ch = Channel(reading.code, listed_name if name is None else str(name), canonical_unit(unit), t0, dt,
+                     reading.sign * factor * data)
     except InputError as err:
         raise InputError(file, err.field, err.reason) from None
     check_values(ch, file)
@@ -500,15 +501,18 @@ def _read_isomme(path: Path, select) -> TestData:
             if code in first_seen:
                 raise InputError(chn_file, code, f"duplicate channel (channels {first_seen[code]} and {number})")
             first_seen[code] = number
-            if select is not None and not any(fnmatchcase(code, p) for p in select):
+        readings, unread, recoded = readings_of([code for _, code, _ in listed], chn_file)
+        for number, code, name in listed:
+            reading = readings.get(code)
+            if reading is None or (select is not None and not any(fnmatchcase(reading.code, p) for p in select)):
                 continue
-            parse_code(code, chn_file)
             member = _find(names, root / "Channel" / f"{stem}.{number}")
             if member is None:
                 raise InputError(chn_file, code, f"channel file Channel/{stem}.{number} missing")
             file = label(member)
-            channels[code] = _channel_from_file(_decode(_member_bytes(source, member, file), file), code, name, file)
-    return TestData(stem, str(path), channels, _read_info(mme, mme_file))
+            channels[reading.code] = _channel_from_file(_decode(_member_bytes(source, member, file), file), code,
+                                                        name, file, reading)
+    return TestData(stem, str(path), channels, _read_info(mme, mme_file), unread, recoded)
 
 
 def _uniform_dt(t: np.ndarray, file) -> float:
@@ -576,15 +580,21 @@ def _read_csv(path: Path, select) -> TestData:
     dt = _uniform_dt(t, path)
     channels: dict[str, Channel] = {}
     seen = set()
+    codes = []
     for j in range(1, len(header)):
-        code, _, name = header[j].partition("/")
-        code = code.strip()
+        code = header[j].partition("/")[0].strip()
         if code in seen:
             raise InputError(path, code, "duplicate channel")
         seen.add(code)
-        if select is not None and not any(fnmatchcase(code, p) for p in select):
+        codes.append(code)
+    readings, unread, recoded = readings_of(codes, path)
+    for j in range(1, len(header)):
+        code, _, name = header[j].partition("/")
+        code = code.strip()
+        reading = readings.get(code)
+        if reading is None or (select is not None and not any(fnmatchcase(reading.code, p) for p in select)):
             continue
-        fields = parse_code(code, path)
+        fields = parse_code(reading.code, path)
         unit = units[j].strip()
         factor = unit_factor(unit, fields.dimension, path, code)
         col = table[:, j]
@@ -592,20 +602,22 @@ def _read_csv(path: Path, select) -> TestData:
         if bad.size:
             raise InputError(path, code, f"non-finite value {col[bad[0]]!r} at data row {bad[0] + 1}")
         try:
-            ch = Channel(code, name.strip(), canonical_unit(unit), float(t[0]), dt, col * factor)
+            ch = Channel(reading.code, name.strip(), canonical_unit(unit), float(t[0]), dt, reading.sign * factor * col)
         except InputError as err:
             raise InputError(path, err.field, err.reason) from None
         check_values(ch, path)
-        channels[code] = ch
-    return TestData(path.stem, str(path), channels, {})
+        channels[reading.code] = ch
+    return TestData(path.stem, str(path), channels, {}, unread, recoded)
 
 
 def read_test(path, required: Iterable[str] = (), select: Iterable[str] | None = None) -> TestData:
     """Read a test: ISO-MME folder, .mme file or .zip, or a .csv file; values converted to SI.
 
     `required`: channel codes or fnmatch patterns ('?' wildcards) that must be present.
-    `select`: if given, only channels matching one of these patterns are read (others are
-    skipped unchecked). Raises InputError(file, channel/descriptor, reason) on any defect.
+    `select`: if given, only channels matching one of these patterns are read (the others' data are
+    not checked). A channel of a quantity outside the package's codes (an occupant, a strain, ...) is
+    not read and is listed in `TestData.unread` (io.channels.reading_of). Raises InputError(file,
+    channel/descriptor, reason) on any defect.
     """
     path = Path(path)
     select = None if select is None else tuple(select)

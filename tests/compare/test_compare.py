@@ -396,3 +396,32 @@ def test_malformed_test_data_exits_2_naming_file_and_channel(saved, tmp_path, ca
 def test_speed_within_two_percent_is_accepted(saved, tmp_path):
     folder, _, _ = _iso_variant(saved, tmp_path, _speed(1.015))
     assert load_test(folder, saved.scenario).info["impact_speed"] == pytest.approx(35.1 * 0.44704 * 1.015)
+
+
+def test_cli_compare_reads_a_test_with_occupant_and_rotation_channels_as_without_them(saved, tmp_path, capsys):
+    """A full-scale test records occupants, strains and rotations the model does not simulate; the comparison of
+    its car channels is that of the same test without them, and the output names what was not read."""
+    from tests.io.test_channel_readings import _add, _recode
+    plain = _write_test(saved, tmp_path / "a", [Sinusoid(3 * G0, 40.0, 0.05, 0.2, codes=ACX + "?")], name="T")
+    full = _write_test(saved, tmp_path / "b", [Sinusoid(3 * G0, 40.0, 0.05, 0.2, codes=ACX + "?")], name="T")
+    n = len(list((full / "Channel").glob("T.0*")))
+    for code, unit in {"11HEAD0000H3ACXA": "g", "10VEHCCG0000AVY0": "rad/s"}.items():
+        _add(full, code, unit, np.zeros(50))
+    number = 1 + SUBSET.index(ACX + "0")
+    _recode(full, number, ACX + "0", ACX[:14] + "1P", negate=True)
+    docs = []
+    for path, out in ((plain, tmp_path / "out-a"), (full, tmp_path / "out-b")):
+        assert cli.main(["compare", str(path), "--scenario", "single-car", *OVERRIDES, "--sim", str(saved.dir),
+                         "--out", str(out), "--no-html"]) == 0
+        docs.append(json.loads((out / "compare.json").read_text()))
+    printed = capsys.readouterr().out
+    a, b = docs
+    assert n == len(SUBSET) and set(b["channels"]) == set(a["channels"])
+    for base, ch in a["channels"].items():
+        assert b["channels"][base]["residual_energy_fraction"] == pytest.approx(ch["residual_energy_fraction"],
+                                                                                rel=1e-9, abs=1e-12)
+    notes = [w for w in b["warnings"] if w not in a["warnings"]]
+    assert len(notes) == 2
+    assert "11HEAD0000H3ACXA (main location HEAD (Head)" in notes[0] and "10VEHCCG0000AVY0" in notes[0]
+    assert "10VEHCCG0000AC1P: " in notes[1] and notes[1].endswith(ACX + "0")
+    assert "not read" in printed

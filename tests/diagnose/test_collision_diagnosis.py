@@ -6,16 +6,20 @@ uncertainty) and its joint slack (2 x per gear) is near the hidden value; a cand
 model is refused by name. CI settings (docs/diagnosis.md): one candidate, 0.15 s of evaluation, 2 Monte Carlo runs,
 no intervals; the plant keeps its 2e-4 s step (at 4e-4 s the coupled end plates on the solid draft gear diverge).
 With both coupler candidates and the default settings the same test gives coupler_slack at 1.995 in
-(docs/diagnosis.md, "Collision scenarios")."""
+(docs/diagnosis.md, "Collision scenarios"). The test also records an occupant's head and the car's pitch rate,
+which the diagnosis lists as not read."""
 import json
 
+import numpy as np
 import pytest
 
 from drake_railcrash.cli import main
+from tests.io.test_channel_readings import _add
 
 pytestmark = pytest.mark.slow
 
 SLACK_IN = 2.0
+OTHER_QUANTITIES = {"13HEAD0000H3ACXA": "g", "20VEHCCG0000AVY0": "rad/s"}
 SCENARIO = """name = "conv-pair"
 description = "A conventional cab car and coach at 20 mph into a standing locomotive"
 
@@ -38,6 +42,8 @@ def collision_diagnosis(tmp_path_factory):
     assert main(["synth", "--scenario", str(sc), "--effect", "coupler_slack", "--set",
                  f"coupler_slack.slack_in={SLACK_IN}", "--seed", "4", "--duration-s", "0.3", "--out",
                  str(out / "tests"), "--name", "t"]) == 0
+    for code, unit in OTHER_QUANTITIES.items():
+        _add(out / "tests" / "t", code, unit, np.zeros(64))
     d = out / "d"
     assert main(["diagnose", str(out / "tests" / "t"), "--scenario", str(sc), "--out", str(d), "--workers", "2",
                  "--no-report", "--budget", "reduced", "--eval-s", "0.15", "--mc-samples", "2",
@@ -47,6 +53,7 @@ def collision_diagnosis(tmp_path_factory):
 
 def test_the_hidden_slack_of_a_collision_is_named_with_its_value(collision_diagnosis):
     _, js = collision_diagnosis
+    assert list(js["test_channels"]["not_read"]) == list(OTHER_QUANTITIES)
     assert js["verdict"] == "coupler_slack", [(e["name"], e["criterion"]["delta_vs_baseline"]) for e in js["effects"]]
     best = next(e for e in js["effects"] if e["name"] == "coupler_slack")
     assert best["shared_parameters"]["joint_slack_in"] == pytest.approx(2 * SLACK_IN, rel=0.25)

@@ -542,22 +542,32 @@ def test_bad_csv_structure(tmp_path, text, field):
         read_test(p)
 
 
-def test_unknown_code_csv(tmp_path):
+def test_undefined_code_csv(tmp_path):
+    p = tmp_path / "c.csv"
+    p.write_text(csv_text("g", 1.0, code="11HQADCG0000ACXA"))
+    with raises_at(p, "11HQADCG0000ACXA") as err:
+        read_test(p)
+    assert err.value.reason == "not defined by ISO/TS 13499: Main Location"
+
+
+def test_occupant_channel_csv_is_listed_not_read(tmp_path):
     p = tmp_path / "c.csv"
     p.write_text(csv_text("g", 1.0, code="11HEAD0000H3ACXA"))
-    with raises_at(p, "11HEAD0000H3ACXA") as err:
-        read_test(p)
-    assert "main location" in err.value.reason
-    assert read_test(p, select=["1?VEHC*"]).channels == {}
+    data = read_test(p)
+    assert data.channels == {}
+    assert data.unread == {"11HEAD0000H3ACXA": "main location HEAD (Head); read are VEHC, FBAR, FREN, 2CPL "
+                                               "(FBAR for test object B)"}
+    with raises_at(p, "1?VEHC*"):
+        read_test(p, required=["1?VEHC*"])
 
 
-def test_unknown_code_isomme(iso_folder):
+def test_temperature_channel_isomme_is_listed_not_read(iso_folder):
     chn = iso_folder / "Channel" / "BAD.chn"
     rewrite(chn, "10VEHCCG0000VEX0", "10VEHCCG0000TEX0")
     rewrite(channel_file(iso_folder, 3), "10VEHCCG0000VEX0", "10VEHCCG0000TEX0")
-    with raises_at(chn, "10VEHCCG0000TEX0") as err:
-        read_test(iso_folder)
-    assert "physical dimension" in err.value.reason
+    data = read_test(iso_folder)
+    assert len(data.channels) == 2 and "10VEHCCG0000TEX0" not in data.channels
+    assert data.unread["10VEHCCG0000TEX0"].startswith("physical dimension TE (Temperature)")
     assert len(read_test(iso_folder, select=["*AC??"]).channels) == 2
 
 

@@ -156,8 +156,8 @@ ISO_FOLDERS = {
     "ISO_WRONG_UNIT": _set(CH1, "Unit                        :g", "Unit                        :kg"),
     "ISO_SPEED_UNIT_ON_ACCEL": _set(CH1, "Unit                        :g", "Unit                        :km/h"),
     "ISO_UNKNOWN_CODE": lambda files, name: (
-        _set("Channel/NAME.chn", "10VEHCCG0000ACX0", "10HEADCG0000ACX0")(files, name),
-        _set(CH1, "10VEHCCG0000ACX0", "10HEADCG0000ACX0")(files, name)),
+        _set("Channel/NAME.chn", "10VEHCCG0000ACX0", "10QQQQCG0000ACX0")(files, name),
+        _set(CH1, "10VEHCCG0000ACX0", "10QQQQCG0000ACX0")(files, name)),
     "ISO_CODE_MISMATCH": _set(CH1, "10VEHCCG0000ACX0", "10VEHCCG0000ACY0"),
     "ISO_HUGE": _set(CH1, "-38.25\n", "-3.8e7\n"),
     "ISO_NEGATIVE_DT": _set(CH1, "Sampling interval           :0.0005", "Sampling interval           :-0.0005"),
