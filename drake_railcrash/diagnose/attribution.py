@@ -834,6 +834,9 @@ def diagnose(test, scenario, effect_names=None, options: DiagnoseOptions | None 
     t_start = time.perf_counter()
     ex = Executor(client)
     target = make_target(test, scenario, opts, stations)
+    if target.p is not None:
+        from drake_railcrash.processing.preprocess import gravity_notes
+        record_notes += gravity_notes(test, target.p.t0)
     codes = target_codes(target)
     effs = fx.applicable(effect_names, scenario)
     S_nom = target.energies(target.simulate(scenario, {}, opts))

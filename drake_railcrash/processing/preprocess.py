@@ -82,9 +82,33 @@ def has_pre_impact(ch, t0):
     return (ch.time < t0 - 1e-3).sum() * ch.dt >= 0.005
 
 
+GRAVITY_BAND_G = 0.25
+
+
+def static_gravity(ch, t0) -> bool:
+    """Whether a vertical acceleration without a pre-impact segment carries gravity: an accelerometer reads
+    specific force, -1 g in ISO Z at rest, and over a record the car body's vertical acceleration averages to its
+    vertical velocity change over the record's length, a few hundredths of a g; so a mean after time zero within
+    GRAVITY_BAND_G of -1 g is the static reading (a simulation's kinematic acceleration averages near 0)."""
+    if ch.code[12:15] != "ACZ" or has_pre_impact(ch, t0):
+        return False
+    after = ch.values[ch.time >= t0]
+    return after.size > 0 and abs(float(after.mean()) + u.G0) < GRAVITY_BAND_G * u.G0
+
+
+def gravity_notes(data, t0):
+    """One line naming the channels of a test (TestData) whose static -1 g `prepare` removes, or none."""
+    codes = [code for code, ch in data.channels.items() if static_gravity(ch, t0)]
+    if not codes:
+        return []
+    return [f"{', '.join(codes)} of {data.source}: no pre-impact record, and the mean after time zero is the "
+            f"static -1 g of an accelerometer at rest (within {GRAVITY_BAND_G:g} g): that -1 g is removed"]
+
+
 def prepare(ch, t0, remove_mean, lead_s, source):
     """(times, values) of a channel ready to filter: the pre-impact mean removed (if `remove_mean` and the record
-    has a pre-impact segment), the first value held back to lead_s before time zero. Times as recorded."""
+    has a pre-impact segment; without one, a vertical acceleration's static -1 g, `static_gravity`), the first
+    value held back to lead_s before time zero. Times as recorded."""
     t, x, dt = ch.time, ch.values, ch.dt
     if t0 < t[0] - 0.5 * dt:
         raise InputError(source, ch.code, f"record starts at {t[0]:.6g} s, after time zero {t0:.6g} s")
@@ -92,6 +116,8 @@ def prepare(ch, t0, remove_mean, lead_s, source):
         pre = t < t0 - 1e-3
         if pre.sum() * dt >= 0.005:
             x = x - x[pre].mean()
+        elif static_gravity(ch, t0):
+            x = x + u.G0
     n_ext = max(0, int(np.ceil((t[0] - (t0 - lead_s)) / dt)))
     if n_ext:
         x = np.concatenate([np.full(n_ext, x[0]), x])
