@@ -101,8 +101,8 @@ def gravity_notes(data, t0):
     codes = [code for code, ch in data.channels.items() if static_gravity(ch, t0)]
     if not codes:
         return []
-    return [f"{', '.join(codes)} of {data.source}: no pre-impact record, and the mean after time zero is the "
-            f"static -1 g of an accelerometer at rest (within {GRAVITY_BAND_G:g} g): that -1 g is removed"]
+    return [(f"{', '.join(codes)} of {data.source}: no pre-impact record, and the mean after time zero is the "
+             f"static -1 g of an accelerometer at rest (within {GRAVITY_BAND_G:g} g): that -1 g is removed")]
 
 
 def prepare(ch, t0, remove_mean, lead_s, source):

@@ -1,0 +1,214 @@
+"""The same tests written the way another laboratory or simulator might write them: does the diagnosis hold?
+
+Cases of the independent benchmark (synthetic.independent, generated here), each diagnosed blind three times with
+the benchmark's settings (`--budget reduced`):
+
+- as written: the generator's ISO-MME test and held-out test;
+- lab format: the same records with channels the model does not simulate added (an occupant's head, the car
+  body's pitch rate, a strain gauge), car 1's longitudinal accelerometers coded as prefiltered data on the axis of
+  the opposite sign convention (ISO/TS 13499 filter class P, direction 1, values negated), and the photometric
+  displacements thinned to film at 500 frames/s (io.channels.reading_of, processing.preprocess.apply_filters);
+- from contact: every record cut to start at time zero (no pre-impact segment: no noise floor from it, and the
+  vertical accelerometers keep gravity's -1 g, processing.preprocess.static_gravity).
+
+    python benchmarks/format_robustness.py OUT [--cases ind-001 ind-003 ...] [--seeds 3]
+
+Writes OUT/format_robustness.json and OUT/format_robustness.md (each variant's verdict, primary parameter error
+and held-out shrinkage per case; OUT/format_robustness.partial.json as it goes: re-running resumes).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import statistics
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from drake_railcrash.cli.diagnose import budget_options
+from drake_railcrash.cluster import start_cluster
+from drake_railcrash.diagnose import DiagnoseOptions
+from drake_railcrash.diagnose.signals import detection_base
+from drake_railcrash.io.atomic import write_text
+from drake_railcrash.io.isomme import read_test
+from drake_railcrash.io.jsonsafe import finite
+from drake_railcrash.processing.preprocess import impact_time, pick_channel
+from drake_railcrash.synthetic import independent as ind
+from drake_railcrash.synthetic.independent_benchmark import _generated, diagnose_case
+
+CASES = ("ind-001", "ind-003", "ind-018", "ind-019", "ind-025", "ind-027", "ind-029", "ind-030", "ind-044",
+         "ind-046")
+VARIANTS = ("as_written", "lab_format", "from_contact")
+EXTRA = {"11HEAD0000H3ACXA": "g", "10VEHCCG0000AVY0": "rad/s", "10VEHCCG0000STX0": "m/m"}
+
+
+def _lines(path):
+    return path.read_text().splitlines()
+
+
+def _write_channel(path, head, values):
+    path.write_text("\n".join(head + [repr(float(v)) for v in values]) + "\n")
+
+
+def _split(path):
+    lines = _lines(path)
+    head = [ln for ln in lines if ":" in ln]
+    values = np.array([float(ln) for ln in lines if ":" not in ln and ln.strip()])
+    return head, values
+
+
+def _set(head, key, value):
+    return [f"{key:<28s}:{value}" if ln.split(":", 1)[0].strip() == key else ln for ln in head]
+
+
+def _channels(folder):
+    chn = folder / "Channel" / f"{folder.name}.chn"
+    out = []
+    for ln in _lines(chn):
+        if ln.startswith("Name of channel"):
+            number = ln.split(":", 1)[0].split()[-1]
+            out.append((number, ln.split(":", 1)[1].split("/")[0].strip()))
+    return chn, out
+
+
+def lab_format(src, dst):
+    """The lab-format copy of ISO-MME folder src at dst (module docstring)."""
+    shutil.copytree(src, dst)
+    for p in dst.rglob(f"{src.name}*"):
+        p.rename(p.with_name(p.name.replace(src.name, dst.name, 1)))
+    chn, listed = _channels(dst)
+    text = chn.read_text().replace(src.name, dst.name)
+    for number, code in listed:
+        f = dst / "Channel" / f"{dst.name}.{number}"
+        head, values = _split(f)
+        if code.startswith("10VEHC") and code[12:15] == "ACX":
+            new = code[:14] + "1P"
+            head = [ln.replace(code, new) for ln in head]
+            text = text.replace(code, new)
+            values = -values
+        elif code[12:14] == "DS":
+            dt = float(next(ln for ln in head if ln.startswith("Sampling interval")).split(":", 1)[1])
+            k = max(1, int(round(0.002 / dt)))
+            values = values[::k]
+            head = _set(_set(head, "Sampling interval", repr(dt * k)), "Number of samples", len(values))
+        _write_channel(f, head, values)
+    n = len(listed)
+    proto, _ = _split(dst / "Channel" / f"{dst.name}.{listed[0][0]}")
+    for code, unit in EXTRA.items():
+        n += 1
+        text = text.replace(f"Number of channels          :{n - 1}", f"Number of channels          :{n}")
+        text += f"Name of channel {n:03d}         :{code} / not simulated\n"
+        head = [ln.replace(listed[0][1], code) if ln.startswith("Channel code") else ln for ln in proto]
+        head = _set(head, "Unit", unit)
+        _write_channel(dst / "Channel" / f"{dst.name}.{n:03d}", _set(head, "Number of samples", 64), np.zeros(64))
+    chn.write_text(text if text.endswith("\n") else text + "\n")
+    return dst
+
+
+def from_contact(src, dst):
+    """The copy of src at dst with every record starting at time zero (car 1's longitudinal acceleration)."""
+    data = read_test(src)
+    c1 = pick_channel(data.channels, detection_base(data.channels, data.source))
+    t0 = impact_time(c1).t0
+    shutil.copytree(src, dst)
+    for p in dst.rglob(f"{src.name}*"):
+        p.rename(p.with_name(p.name.replace(src.name, dst.name, 1)))
+    chn, listed = _channels(dst)
+    chn.write_text(chn.read_text().replace(src.name, dst.name))
+    for number, _ in listed:
+        f = dst / "Channel" / f"{dst.name}.{number}"
+        head, values = _split(f)
+        first = float(next(ln for ln in head if ln.startswith("Time of first sample")).split(":", 1)[1])
+        dt = float(next(ln for ln in head if ln.startswith("Sampling interval")).split(":", 1)[1])
+        k = max(0, int(np.floor((t0 - first) / dt)))
+        values = values[k:]
+        head = _set(_set(head, "Time of first sample", repr(first + k * dt)), "Number of samples", len(values))
+        _write_channel(f, head, values)
+    return dst
+
+
+def _variant(g, name, root):
+    if name == "as_written":
+        return g
+    make = {"lab_format": lab_format, "from_contact": from_contact}[name]
+    out = dict(g)
+    for key in ("test", "holdout"):
+        src = Path(g[key])
+        dst = root / name / f"{src.name}-{name.replace('_', '')}"
+        if not dst.is_dir():
+            make(src, dst)
+        out[key] = str(dst)
+    return out
+
+
+def _summary(row):
+    h = row.get("holdout") or {}
+    return {"verdict": row["verdict"], "correct": row["correct"], "primary_error": row.get("primary_error"),
+            "holdout_shrinkage": h.get("shrinkage"), "warnings": row.get("warnings", []),
+            "seconds": row.get("seconds")}
+
+
+def format_markdown(result):
+    lines = ["| case | truth | " + " | ".join(VARIANTS) + " |", "|---|---|" + "---|" * len(VARIANTS)]
+
+    def cell(s):
+        err = "" if s["primary_error"] is None else f", {100 * s['primary_error']:.0f}% off"
+        h = "" if s["holdout_shrinkage"] is None else f", held-out {100 * s['holdout_shrinkage']:.0f}%"
+        return f"{s['verdict']}{' (wrong)' if not s['correct'] else ''}{err}{h}"
+
+    for r in result["rows"]:
+        lines.append(f"| {r['case']} | {r['truth']} | " + " | ".join(cell(r[v]) for v in VARIANTS) + " |")
+    s = result["summary"]
+    lines += ["", "Right verdicts: " + ", ".join(f"{v} {s[v]['correct']} of {s['cases']}" for v in VARIANTS)
+              + f"; verdict as written kept: lab format {s['lab_format']['same_verdict']}, from contact "
+              f"{s['from_contact']['same_verdict']} of {s['cases']}."]
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("out")
+    p.add_argument("--cases", nargs="+", default=list(CASES))
+    p.add_argument("--seeds", type=int, default=3)
+    a = p.parse_args(argv)
+    out = Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    opts = budget_options(DiagnoseOptions(cache_dir=str(out / "cache"), report=False), "reduced")
+    cases = {c["id"]: c for c in ind.benchmark_cases(a.seeds)}
+    unknown = [c for c in a.cases if c not in cases]
+    if unknown:
+        sys.exit(f"format_robustness.py: --cases: {unknown[0]} is not a case of the independent benchmark")
+    partial = out / "format_robustness.partial.json"
+    rows = json.loads(partial.read_text())["rows"] if partial.is_file() else []
+    done = {r["case"] for r in rows}
+    with start_cluster(None, 2, out / ".dask") as cluster:
+        for n, cid in enumerate(a.cases, 1):
+            if cid in done:
+                continue
+            g = _generated(out, cases[cid]) or ind.generate_case(cases[cid], out)
+            row = {"case": cid, "truth": g["answer"]["effect"], "kind": g["answer"]["kind"]}
+            for v in VARIANTS:
+                row[v] = _summary(diagnose_case(_variant(g, v, out), opts, cluster.client))
+                print(f"[{n}/{len(a.cases)}] {cid} {v:12s} {row[v]['verdict']:36s} "
+                      f"{'ok ' if row[v]['correct'] else 'BAD'} ({row[v]['seconds']:.0f} s)", flush=True)
+            rows.append(row)
+            write_text(partial, json.dumps(finite({"rows": rows}), indent=1))
+    order = {c: i for i, c in enumerate(a.cases)}
+    rows = sorted((r for r in rows if r["case"] in order), key=lambda r: order[r["case"]])
+    summary = {"cases": len(rows)}
+    for v in VARIANTS:
+        hs = [r[v]["holdout_shrinkage"] for r in rows if r[v]["holdout_shrinkage"] is not None
+              and r["kind"] == "effect"]
+        summary[v] = {"correct": sum(r[v]["correct"] for r in rows),
+                      "same_verdict": sum(r[v]["verdict"] == r["as_written"]["verdict"] for r in rows),
+                      "median_holdout_shrinkage_single": statistics.median(hs) if hs else None}
+    result = {"cases": a.cases, "seeds": a.seeds, "budget": "reduced", "summary": summary, "rows": rows}
+    write_text(out / "format_robustness.json", json.dumps(finite(result), indent=1))
+    write_text(out / "format_robustness.md", format_markdown(result))
+    print(f"format robustness: {out / 'format_robustness.md'}")
+
+
+if __name__ == "__main__":
+    main()
