@@ -11,7 +11,7 @@ the benchmark's settings (`--budget reduced`):
 - from contact: every record cut to start at time zero (no pre-impact segment: no noise floor from it, and the
   vertical accelerometers keep gravity's -1 g, processing.preprocess.static_gravity).
 
-    python benchmarks/format_robustness.py OUT [--cases ind-001 ind-003 ...] [--seeds 3]
+    python benchmarks/format_robustness.py OUT [--cases ind-001 ind-003 ...] [--seeds 3] [--variants ...]
 
 Writes OUT/format_robustness.json and OUT/format_robustness.md (each variant's verdict, primary parameter error
 and held-out shrinkage per case; OUT/format_robustness.partial.json as it goes: re-running resumes).
@@ -151,7 +151,8 @@ def _summary(row):
 
 
 def format_markdown(result):
-    lines = ["| case | truth | " + " | ".join(VARIANTS) + " |", "|---|---|" + "---|" * len(VARIANTS)]
+    variants = result["summary"]["variants"]
+    lines = ["| case | truth | " + " | ".join(variants) + " |", "|---|---|" + "---|" * len(variants)]
 
     def cell(s):
         err = "" if s["primary_error"] is None else f", {100 * s['primary_error']:.0f}% off"
@@ -159,11 +160,13 @@ def format_markdown(result):
         return f"{s['verdict']}{' (wrong)' if not s['correct'] else ''}{err}{h}"
 
     for r in result["rows"]:
-        lines.append(f"| {r['case']} | {r['truth']} | " + " | ".join(cell(r[v]) for v in VARIANTS) + " |")
+        lines.append(f"| {r['case']} | {r['truth']} | " + " | ".join(cell(r[v]) for v in variants) + " |")
     s = result["summary"]
-    lines += ["", "Right verdicts: " + ", ".join(f"{v} {s[v]['correct']} of {s['cases']}" for v in VARIANTS)
-              + f"; verdict as written kept: lab format {s['lab_format']['same_verdict']}, from contact "
-              f"{s['from_contact']['same_verdict']} of {s['cases']}."]
+    lines += ["", "Right verdicts: " + ", ".join(f"{v} {s[v]['correct']} of {s['cases']}" for v in variants) + "."]
+    kept = [f"{v} {s[v]['same_verdict']} of {s['cases']}" for v in variants
+            if v != "as_written" and s[v]["same_verdict"] is not None]
+    if kept:
+        lines += ["", "Verdict as written kept: " + ", ".join(kept) + "."]
     return "\n".join(lines) + "\n"
 
 
@@ -172,7 +175,10 @@ def main(argv=None):
     p.add_argument("out")
     p.add_argument("--cases", nargs="+", default=list(CASES))
     p.add_argument("--seeds", type=int, default=3)
+    p.add_argument("--variants", nargs="+", choices=VARIANTS, default=list(VARIANTS),
+                   help="the variants to diagnose (default all; e.g. one variant under an earlier commit's code)")
     a = p.parse_args(argv)
+    variants = [v for v in VARIANTS if v in a.variants]
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     opts = budget_options(DiagnoseOptions(cache_dir=str(out / "cache"), report=False), "reduced")
@@ -189,7 +195,7 @@ def main(argv=None):
                 continue
             g = _generated(out, cases[cid]) or ind.generate_case(cases[cid], out)
             row = {"case": cid, "truth": g["answer"]["effect"], "kind": g["answer"]["kind"]}
-            for v in VARIANTS:
+            for v in variants:
                 row[v] = _summary(diagnose_case(_variant(g, v, out), opts, cluster.client))
                 print(f"[{n}/{len(a.cases)}] {cid} {v:12s} {row[v]['verdict']:36s} "
                       f"{'ok ' if row[v]['correct'] else 'BAD'} ({row[v]['seconds']:.0f} s)", flush=True)
@@ -197,12 +203,13 @@ def main(argv=None):
             write_text(partial, json.dumps(finite({"rows": rows}), indent=1))
     order = {c: i for i, c in enumerate(a.cases)}
     rows = sorted((r for r in rows if r["case"] in order), key=lambda r: order[r["case"]])
-    summary = {"cases": len(rows)}
-    for v in VARIANTS:
+    summary = {"cases": len(rows), "variants": variants}
+    for v in variants:
         hs = [r[v]["holdout_shrinkage"] for r in rows if r[v]["holdout_shrinkage"] is not None
               and r["kind"] == "effect"]
         summary[v] = {"correct": sum(r[v]["correct"] for r in rows),
-                      "same_verdict": sum(r[v]["verdict"] == r["as_written"]["verdict"] for r in rows),
+                      "same_verdict": (sum(r[v]["verdict"] == r["as_written"]["verdict"] for r in rows)
+                                       if "as_written" in variants else None),
                       "median_holdout_shrinkage_single": statistics.median(hs) if hs else None}
     result = {"cases": a.cases, "seeds": a.seeds, "budget": "reduced", "summary": summary, "rows": rows}
     write_text(out / "format_robustness.json", json.dumps(finite(result), indent=1))

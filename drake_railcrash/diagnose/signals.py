@@ -20,8 +20,8 @@ from scipy.signal import butter, sosfiltfilt
 from drake_railcrash.diagnose import effects as fx
 from drake_railcrash.errors import InputError
 from drake_railcrash.io.atomic import write_bytes
-from drake_railcrash.processing.preprocess import (apply_filters, filter_chain, has_pre_impact, impact_time,
-                                                 pick_channel, prepare)
+from drake_railcrash.processing.preprocess import (apply_filters, difference_sigma, filter_chain, has_pre_impact,
+                                                 impact_time, pick_channel, prepare)
 
 CHANNELS = ("?0VEHC??0000ACX?", "?0VEHC??0000ACY?", "?0VEHC??0000ACZ?", "?0VEHCFR0000DSY?", "?0VEHCFR0000DSZ?")
 DETECTION = ("10VEHCCG0000ACX", "10VEHCFR0000ACX", "10VEHCRE0000ACX")
@@ -131,10 +131,12 @@ def detection_base(chans, source=None):
     raise InputError(source, REQUIRED, "required channel missing (car 1 longitudinal acceleration at CG, FR or RE)")
 
 
-def process_data(data, opts: DiagnoseOptions, codes=None, detect=None):
+def process_data(data, opts: DiagnoseOptions, codes=None, detect=None, floors=True):
     """Processes a TestData (test or simulation) as the module docstring says. codes: channel bases (15
     characters) to keep (default: every base matching opts.channels); detect: the base fixing time zero (default
-    detection_base)."""
+    detection_base); floors: estimate each channel's noise floor (a test; a simulation has none): the variance of
+    its pre-impact record, or, for a record that starts at contact, the white noise estimated from the
+    sample-to-sample differences after time zero (preprocess.difference_sigma), through the same processing."""
     chans = data.channels
     detect = detect or detection_base(chans, data.source)
     c1 = pick_channel(chans, detect)
@@ -171,11 +173,16 @@ def process_data(data, opts: DiagnoseOptions, codes=None, detect=None):
         noise[base] = None
         raw_pre = ch.values[ch.time < t0 - 2e-3]
         if has_pre and raw_pre.size >= 50:
+            var = float(np.var(raw_pre))
+        else:
+            after = ch.values[ch.time >= t0]
+            var = difference_sigma(after) ** 2 if floors and after.size >= 50 else None
+        if floors and var is not None:
             w = np.random.default_rng(0).standard_normal(t.size)
             w = apply_filters(w, dt, chain)
             zw = _lowpass(np.interp(tb, t, w), rate, opts.band_hz, opts.band_order)
             gain = float(np.var(zw[k0:]))
-            noise[base] = float(np.var(raw_pre)) * gain
+            noise[base] = var * gain
     n = min(len(v) for v in out_y.values())
     return ProcessedSignals(np.arange(n) / opts.rate_hz, {k: v[:n] for k, v in out_y.items()}, noise, float(t0),
                             detect=detect)
@@ -297,7 +304,7 @@ def simulate_processed(scenario, changes, opts: DiagnoseOptions, codes=None, dur
         sc = sc.with_overrides({"simulation.duration_s": sc.simulation.duration_s + short + opts.sim_margin_s})
         res, s = run(sc, hooks=extra)
         data = simulation_data(res, stations=stations)
-    p = process_data(data, opts, codes, detect)
+    p = process_data(data, opts, codes, detect, floors=False)
     p.quantities = _sim_quantities(s)
     model = res.run.model
     del res

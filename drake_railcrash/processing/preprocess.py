@@ -37,6 +37,13 @@ def pick_channel(channels, base, prefer=PREFERENCE):
     return None
 
 
+def difference_sigma(x) -> float:
+    """Robust standard deviation of a record's white noise from its sample-to-sample differences (1.4826 MAD /
+    sqrt 2): blind to a signal smooth at the sample scale, and to the few samples where it is not."""
+    d = np.diff(np.asarray(x, dtype=float))
+    return 1.4826 * float(np.median(np.abs(d - np.median(d)))) / math.sqrt(2.0)
+
+
 def _first_run(mask, n):
     """First index from which mask holds for n samples, or None."""
     run = np.convolve(mask.astype(int), np.ones(n, int), "valid") == n
@@ -56,8 +63,7 @@ def impact_time(channel: Channel, *, threshold_g=0.5, noise_sigma=5.0, persist_s
     n_p = max(1, int(round(persist_s / dt)))
     n5 = max(1, int(round(0.005 / dt)))
     m0 = float(np.median(a[:n5]))
-    d0 = np.diff(a[:n5 + 1])
-    s0 = 1.4826 * float(np.median(np.abs(d0 - np.median(d0)))) / math.sqrt(2.0)
+    s0 = difference_sigma(a[:n5 + 1])
     k1 = _first_run(np.abs(a - m0) > max(thr_abs, noise_sigma * s0), n_p)
     k_pre = (a.size if k1 is None else k1) - int(round(0.001 / dt))
     if k_pre * dt >= 0.005:
