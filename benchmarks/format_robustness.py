@@ -15,6 +15,11 @@ the benchmark's settings (`--budget reduced`):
 
 Writes OUT/format_robustness.json and OUT/format_robustness.md (each variant's verdict, primary parameter error
 and held-out shrinkage per case; OUT/format_robustness.partial.json as it goes: re-running resumes).
+
+    python benchmarks/format_robustness.py OUT --merge A/format_robustness.json[@COMMIT] B/... ...
+
+writes OUT's files from earlier runs instead (each case's variants from the last run that has them; the runs and
+their commits, as recorded by the run or given after @, are listed in the result's `merged` and the table).
 """
 from __future__ import annotations
 
@@ -163,6 +168,11 @@ def format_markdown(result):
         lines.append(f"| {r['case']} | {r['truth']} | " + " | ".join(cell(r[v]) for v in variants) + " |")
     s = result["summary"]
     lines += ["", "Right verdicts: " + ", ".join(f"{v} {s[v]['correct']} of {s['cases']}" for v in variants) + "."]
+    for m in result.get("merged", []):
+        lines.append(f"- {', '.join(m['variants'])} of {', '.join(m['cases'])}: {m['file']} "
+                     f"(commit {m['commit'] or 'not recorded'})")
+    if result.get("commit"):
+        lines.append(f"- run at commit {result['commit']}")
     kept = [f"{v} {s[v]['same_verdict']} of {s['cases']}" for v in variants
             if v != "as_written" and s[v]["same_verdict"] is not None]
     if kept:
@@ -170,9 +180,56 @@ def format_markdown(result):
     return "\n".join(lines) + "\n"
 
 
+def _result(cases, seeds, variants, rows, **extra):
+    order = {c: i for i, c in enumerate(cases)}
+    rows = sorted((r for r in rows if r["case"] in order), key=lambda r: order[r["case"]])
+    summary = {"cases": len(rows), "variants": variants}
+    for v in variants:
+        hs = [r[v]["holdout_shrinkage"] for r in rows if r[v]["holdout_shrinkage"] is not None
+              and r["kind"] == "effect"]
+        summary[v] = {"correct": sum(r[v]["correct"] for r in rows),
+                      "same_verdict": (sum(r[v]["verdict"] == r["as_written"]["verdict"] for r in rows)
+                                       if "as_written" in variants else None),
+                      "median_holdout_shrinkage_single": statistics.median(hs) if hs else None}
+    return {"cases": list(cases), "seeds": seeds, "budget": "reduced", "summary": summary, "rows": rows, **extra}
+
+
+def _write(out, result):
+    write_text(out / "format_robustness.json", json.dumps(finite(result), indent=1))
+    write_text(out / "format_robustness.md", format_markdown(result))
+    print(f"format robustness: {out / 'format_robustness.md'}")
+
+
+def merge(out, files):
+    """OUT's result from earlier runs' format_robustness.json: each case's variants from the last that has them."""
+    rows, cases, merged = {}, [], []
+    for spec in files:
+        f, _, commit = str(spec).partition("@")
+        res = json.loads(Path(f).read_text())
+        merged.append({"file": f, "variants": res["summary"].get("variants", list(VARIANTS)),
+                       "cases": res["cases"], "commit": commit or res.get("commit")})
+        for r in res["rows"]:
+            row = rows.setdefault(r["case"], {k: r[k] for k in ("case", "truth", "kind")})
+            row.update({v: r[v] for v in VARIANTS if v in r})
+            if r["case"] not in cases:
+                cases.append(r["case"])
+    variants = [v for v in VARIANTS if all(v in r for r in rows.values())]
+    _write(out, _result(cases, None, variants, list(rows.values()), merged=merged))
+
+
+def _commit():
+    import subprocess
+    try:
+        return subprocess.run(["git", "-C", str(Path(__file__).resolve().parent), "rev-parse", "--short", "HEAD"],
+                              capture_output=True, text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return None
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("out")
+    p.add_argument("--merge", nargs="+", metavar="JSON", help="write OUT from earlier runs' results")
     p.add_argument("--cases", nargs="+", default=list(CASES))
     p.add_argument("--seeds", type=int, default=3)
     p.add_argument("--variants", nargs="+", choices=VARIANTS, default=list(VARIANTS),
@@ -181,6 +238,8 @@ def main(argv=None):
     variants = [v for v in VARIANTS if v in a.variants]
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
+    if a.merge:
+        return merge(out, a.merge)
     opts = budget_options(DiagnoseOptions(cache_dir=str(out / "cache"), report=False), "reduced")
     cases = {c["id"]: c for c in ind.benchmark_cases(a.seeds)}
     unknown = [c for c in a.cases if c not in cases]
@@ -201,20 +260,7 @@ def main(argv=None):
                       f"{'ok ' if row[v]['correct'] else 'BAD'} ({row[v]['seconds']:.0f} s)", flush=True)
             rows.append(row)
             write_text(partial, json.dumps(finite({"rows": rows}), indent=1))
-    order = {c: i for i, c in enumerate(a.cases)}
-    rows = sorted((r for r in rows if r["case"] in order), key=lambda r: order[r["case"]])
-    summary = {"cases": len(rows), "variants": variants}
-    for v in variants:
-        hs = [r[v]["holdout_shrinkage"] for r in rows if r[v]["holdout_shrinkage"] is not None
-              and r["kind"] == "effect"]
-        summary[v] = {"correct": sum(r[v]["correct"] for r in rows),
-                      "same_verdict": (sum(r[v]["verdict"] == r["as_written"]["verdict"] for r in rows)
-                                       if "as_written" in variants else None),
-                      "median_holdout_shrinkage_single": statistics.median(hs) if hs else None}
-    result = {"cases": a.cases, "seeds": a.seeds, "budget": "reduced", "summary": summary, "rows": rows}
-    write_text(out / "format_robustness.json", json.dumps(finite(result), indent=1))
-    write_text(out / "format_robustness.md", format_markdown(result))
-    print(f"format robustness: {out / 'format_robustness.md'}")
+    _write(out, _result(a.cases, a.seeds, variants, rows, commit=_commit()))
 
 
 if __name__ == "__main__":
