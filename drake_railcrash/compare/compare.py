@@ -469,7 +469,7 @@ def compare(test: TestData, simulation: TestData, scenario, options: CompareOpti
         ts = Side("test", test, ImpactTime(float(o.t0), float("nan"), 0.0, "given"))
         ss = Side("simulation", simulation, ImpactTime(float(s_ch.time[0]), float("nan"), 0.0,
                                                        "first sample (contact)"))
-    warnings += gravity_notes(test, ts.impact.t0) + gravity_notes(simulation, ss.impact.t0)
+    warnings += gravity_notes(test, ts.impact.t0)
     for base in _test_bases(test):
         tc = pick_channel(test.channels, base)
         sc_ = pick_channel(simulation.channels, base, tc.code[15] + PREFERENCE)

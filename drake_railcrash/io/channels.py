@@ -161,19 +161,36 @@ def _split(code, file) -> CodeFields:
                       code[12:14], code[14], code[15])
 
 
+def _outside_component(f: CodeFields) -> str | None:
+    """The ISO/TS 13499 component by which a split code lies outside the subset this package reads and writes, or
+    None."""
+    if not (f.test_object.isdigit() and f.test_object != "0") and f.test_object != TEST_OBJECT_BARRIER:
+        return "Test Object"
+    if f.main_location not in MAIN_LOCATIONS or (f.test_object == TEST_OBJECT_BARRIER and f.main_location != "FBAR"):
+        return "Main Location"
+    if f.dimension not in DIMENSIONS:
+        return "Physical Dimension"
+    if f.direction not in DIRECTIONS:
+        return "Direction"
+    if f.filter_letter not in CFC_OF_FILTER:
+        return "Filter Class"
+    return None
+
+
 def _outside_subset(f: CodeFields) -> str | None:
     """Why a split code lies outside the subset this package reads and writes, or None."""
-    if not (f.test_object.isdigit() and f.test_object != "0") and f.test_object != TEST_OBJECT_BARRIER:
+    component = _outside_component(f)
+    if component == "Test Object":
         return f"test object {f.test_object!r} is neither a car '1'..'9' nor the barrier 'B'"
-    if f.main_location not in MAIN_LOCATIONS:
+    if component == "Main Location":
+        if f.main_location in MAIN_LOCATIONS:
+            return "test object 'B' (the fixed barrier) is read at main location FBAR only"
         return f"main location {f.main_location!r} unknown; expected one of {sorted(MAIN_LOCATIONS)}"
-    if f.test_object == TEST_OBJECT_BARRIER and f.main_location != "FBAR":
-        return "test object 'B' (the fixed barrier) is read at main location FBAR only"
-    if f.dimension not in DIMENSIONS:
+    if component == "Physical Dimension":
         return f"physical dimension {f.dimension!r} unknown; expected one of {sorted(DIMENSIONS)}"
-    if f.direction not in DIRECTIONS:
+    if component == "Direction":
         return f"direction {f.direction!r} unknown; expected X, Y or Z"
-    if f.filter_letter not in CFC_OF_FILTER:
+    if component == "Filter Class":
         return f"filter class {f.filter_letter!r} unknown; expected 0, A, B, C or D"
     return None
 
@@ -235,27 +252,22 @@ def reading_of(code: str, file=None) -> Reading:
         axis = _DIRECTION_AS[f.direction]
         notes.append(f"direction {f.direction} (opposite to the SAE J211 sign) read as {axis} with its sign reversed")
         f, sign = replace(f, direction=axis), -1.0
-    reason = _outside_subset(f)
-    if reason:
+    if _outside_component(f):
         return Reading(None, 1.0, _unread_reason(f, code))
     return Reading(f.code, sign, "; ".join(notes))
 
 
+_READ = {"Test Object": ("test_object", "cars 1-9 and the fixed barrier B"),
+         "Main Location": ("main_location", ", ".join(MAIN_LOCATIONS) + " (FBAR for test object B)"),
+         "Physical Dimension": ("dimension", ", ".join(DIMENSIONS)),
+         "Direction": ("direction", "X, Y, Z (1, 2, 3 recoded)"),
+         "Filter Class": ("filter_letter", "0, A-D (E-H, P recoded)")}
+
+
 def _unread_reason(f: CodeFields, code: str) -> str:
-    info = _iso_info(code)
-
-    def said(name, value, read):
-        return f"{name.lower()} {value} ({info.get(name, '?')}); read are {read}"
-
-    if not (f.test_object.isdigit() and f.test_object != "0") and f.test_object != TEST_OBJECT_BARRIER:
-        return said("Test Object", f.test_object, "cars 1-9 and the fixed barrier B")
-    if f.main_location not in MAIN_LOCATIONS or f.test_object == TEST_OBJECT_BARRIER:
-        return said("Main Location", f.main_location, ", ".join(MAIN_LOCATIONS) + " (FBAR for test object B)")
-    if f.dimension not in DIMENSIONS:
-        return said("Physical Dimension", f.dimension, ", ".join(DIMENSIONS))
-    if f.direction not in DIRECTIONS:
-        return said("Direction", f.direction, "X, Y, Z (1, 2, 3 recoded)")
-    return said("Filter Class", f.filter_letter, "0, A-D (E-H, P recoded)")
+    component = _outside_component(f)
+    attr, read = _READ[component]
+    return f"{component.lower()} {getattr(f, attr)} ({_iso_info(code).get(component, '?')}); read are {read}"
 
 
 def channel_code(position, main="VEHC", fine1="CG", fine2="00", fine3="00", dimension="AC",

@@ -31,7 +31,7 @@ from pathlib import Path, PurePosixPath
 import numpy as np
 
 from drake_railcrash.io.channels import (SI_UNIT, UNITS, Channel, TestData, canonical_unit, check_values,
-                                      parse_code, reading_of, readings_of, unit_factor)
+                                      parse_code, readings_of, unit_factor)
 from drake_railcrash.errors import InputError
 from drake_railcrash.io.atomic import replace_directory, write_bytes, write_text
 from drake_railcrash.units import LBM
@@ -394,7 +394,7 @@ def _read_info(mme, file) -> dict:
     return out
 
 
-def _channel_from_file(text: str, listed_code: str, listed_name: str, file, reading=None) -> Channel:
+def _channel_from_file(text: str, listed_code: str, listed_name: str, file, reading) -> Channel:
     from pyisomme.errors import MalformedFileError
     from pyisomme.parsing import HEADER_LINE_PATTERN, parse_xxx
 
@@ -411,7 +411,6 @@ def _channel_from_file(text: str, listed_code: str, listed_name: str, file, read
     code = head.get("Channel code")
     if code != listed_code:
         raise InputError(file, listed_code, f"file holds channel code {code!r}, the channel list says {listed_code!r}")
-    reading = reading or reading_of(code, file)
     fields = parse_code(reading.code, file)
     if head.get("Reference channel") == "explicit" or (head.get("Sampling interval") is None
                                                      and head.get("Reference channel name") is not None):

@@ -160,7 +160,7 @@ def apply_filters(x, dt, filters, source=None):
 def upsampling(dt, cfc):
     """1 if a record at interval dt admits CFC `cfc`'s digital design (processing.cfc), else the integer factor
     that puts the design frequency at a fortieth of the sample rate or below, where the digital filter's response
-    is that of a record sampled at 10 kHz (within 0.2% at CFC 180 up to 150 Hz)."""
+    is close to a record's at 10 kHz (tests/processing/test_low_rate_filtering.py compares the two)."""
     if J211_DESIGN_FACTOR * cfc * dt < 0.5:
         return 1
     return math.ceil(40.0 * J211_DESIGN_FACTOR * cfc * dt - 1e-9)
