@@ -835,8 +835,8 @@ def diagnose(test, scenario, effect_names=None, options: DiagnoseOptions | None 
     ex = Executor(client)
     target = make_target(test, scenario, opts, stations)
     if target.p is not None:
-        from drake_railcrash.processing.preprocess import gravity_notes
-        record_notes += gravity_notes(test, target.p.t0)
+        from drake_railcrash.processing.preprocess import gravity_notes, late_start_notes
+        record_notes += gravity_notes(test, target.p.t0) + late_start_notes(test, target.p.t0)
     codes = target_codes(target)
     effs = fx.applicable(effect_names, scenario)
     S_nom = target.energies(target.simulate(scenario, {}, opts))
@@ -972,6 +972,7 @@ def diagnose(test, scenario, effect_names=None, options: DiagnoseOptions | None 
     if holdout is not None:
         say("held-out test")
         d.holdout = evaluate_holdout(d, holdout, holdout_scenario or scenario, client)
+        d.warnings += d.holdout["notes"]
     d.timing = {"grid_s": t_grid, "fit_s": t_fit - t_grid, "total_s": time.perf_counter() - t_start,
                 "simulations": 1 + base_fit["nfev"] + len(jobs) + sum(f["nfev"] for f in fits) + n_pair_sims
                 + (2 + opts.mc_samples if val is not None else 0) + n_probe}
@@ -1072,11 +1073,16 @@ def explain_gap(d):
 
 def evaluate_holdout(d, test, scenario, client=None):
     """The verdict's effect and fitted parameters applied to a test not used in the fit: gap before and after,
-    each with the held-out test's own measurement nuisance fitted (the effect's parameters held)."""
+    each with the held-out test's own measurement nuisance fitted (the effect's parameters held); notes: what its
+    processing did that a reader must know (gravity removed, a late film record held back)."""
     opts = d.options
     if isinstance(test, dict):
         opts = replace(opts, eval_s=max(opts.eval_s, scenario.simulation.duration_s - opts.sim_margin_s))
     target = make_target(test, scenario, opts)
+    notes = []
+    if target.p is not None:
+        from drake_railcrash.processing.preprocess import gravity_notes, late_start_notes
+        notes = gravity_notes(test, target.p.t0) + late_start_notes(test, target.p.t0)
     best = d.best()
     changes = best.changes if best else {}
     jobs = [(scenario, target, opts, None)] + ([(scenario, target, opts, changes)] if best else [])
@@ -1089,7 +1095,7 @@ def evaluate_holdout(d, test, scenario, client=None):
     x0 = sum(gc0[c] for c in chans)
     shr_x = (1 - sum(gc1[c] for c in chans) / x0) if x0 > 0 else 0.0
     return {"shrinkage_explained_channels": shr_x, "explained_channels": chans, "test": getattr(test, "source", "<quantities>") if not isinstance(test, dict) else "<quantities>",
-            "scenario": scenario.name, "effect": d.verdict, "changes": changes,
+            "scenario": scenario.name, "effect": d.verdict, "changes": changes, "notes": notes,
             "gap_before": g0, "gap_after": g1, "shrinkage": (1 - g1 / g0) if g0 > 0 else 0.0,
             "nuisance_before": fits[0]["nuisance"], "nuisance_after": fits[-1]["nuisance"],
             "by_channel": {c: {"gap_before": a, "gap_after": b} for (c, a), b in

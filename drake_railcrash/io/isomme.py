@@ -390,8 +390,21 @@ def _read_info(mme, file) -> dict:
     comments = [str(c) for c in mme.get_all("Comments") if c is not None]
     if comments:
         out["comments"] = comments
-    out["mme"] = raw
+    out["mme"] = {name: value for name, value in raw.items() if not _carried(name, n)}
     return out
+
+
+def _carried(name: str, n: int) -> bool:
+    """Whether the writer (`_format_mme`) derives descriptor `name` from the info keys for a test of n objects:
+    such a descriptor is read into its info key, not kept in info['mme'], so that a test read can be written
+    back as read."""
+    if name in ("Data format edition number", "Comments") or name in _INFO_DESCRIPTORS.values():
+        return True
+    for template in _PER_OBJECT.values():
+        m = re.fullmatch(template.replace("{}", r"(\d+)"), name)
+        if m and 1 <= int(m.group(1)) <= n:
+            return True
+    return False
 
 
 def _channel_from_file(text: str, listed_code: str, listed_name: str, file, reading) -> Channel:

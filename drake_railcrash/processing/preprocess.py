@@ -111,13 +111,46 @@ def gravity_notes(data, t0):
              f"static -1 g of an accelerometer at rest (within {GRAVITY_BAND_G:g} g): that -1 g is removed")]
 
 
+LATE_START_S = 0.005
+HELD_LATE = ("DSY", "DSZ")
+
+
+def late_start(ch, t0) -> float:
+    """Seconds by which a record starts after time zero (0 for one that starts before it or within half a sample).
+
+    Film is often analysed from the frame of contact, or the camera starts on the contact switch, while time zero
+    comes from the accelerometers, a millisecond or two either way. A transverse displacement (Y, Z) of a car
+    that ran on level track starts from rest: in LATE_START_S (5 ms) it moves by at most 1/2 a t^2 + v t, about
+    0.6 mm at 5 g and 0.25 mm at 5 cm/s, under a photometric target's resolution, so `prepare` holds its first
+    value back to time zero. A longitudinal displacement (crush: 75 mm in 5 ms at 35 mph), a velocity or an
+    acceleration changes at once at contact and is refused."""
+    late = float(ch.time[0]) - t0
+    return late if late > 0.5 * ch.dt else 0.0
+
+
+def late_start_notes(data, t0):
+    """One line naming the channels of a test (TestData) that start after time zero and are held back to it."""
+    held = [(code, late_start(ch, t0)) for code, ch in data.channels.items()
+            if code[12:15] in HELD_LATE and 0.0 < late_start(ch, t0) <= LATE_START_S]
+    if not held:
+        return []
+    return [f"{', '.join(f'{c} ({1e3 * s:.3g} ms)' for c, s in held)} of {data.source}: the record starts after "
+            f"time zero; its first value is held back to time zero (a transverse displacement from rest moves by "
+            f"under 1 mm in {1e3 * LATE_START_S:g} ms)"]
+
+
 def prepare(ch, t0, remove_mean, lead_s, source):
     """(times, values) of a channel ready to filter: the pre-impact mean removed (if `remove_mean` and the record
     has a pre-impact segment; without one, a vertical acceleration's static -1 g, `static_gravity`), the first
-    value held back to lead_s before time zero. Times as recorded."""
+    value held back to lead_s before time zero (for a transverse displacement that starts up to LATE_START_S
+    after time zero as well, `late_start`; any other record starting after it is an InputError). Times as
+    recorded."""
     t, x, dt = ch.time, ch.values, ch.dt
-    if t0 < t[0] - 0.5 * dt:
-        raise InputError(source, ch.code, f"record starts at {t[0]:.6g} s, after time zero {t0:.6g} s")
+    late = late_start(ch, t0)
+    if late and (ch.code[12:15] not in HELD_LATE or late > LATE_START_S):
+        raise InputError(source, ch.code, f"record starts at {t[0]:.6g} s, {1e3 * late:.3g} ms after time zero "
+                         f"{t0:.6g} s: only a transverse displacement ({', '.join(HELD_LATE)}) starting within "
+                         f"{1e3 * LATE_START_S:g} ms of time zero is held back to it (late_start)")
     if remove_mean:
         pre = t < t0 - 1e-3
         if pre.sum() * dt >= 0.005:

@@ -182,6 +182,24 @@ def test_isomme_round_trip_exact(tmp_path, as_zip):
     assert test.info["test_date"] == "1999-11-16" and test.info["title"] == "two-car"
 
 
+def test_isomme_test_read_writes_back_as_read(tmp_path):
+    """A test read and written back with its own info (a user trimming a test) keeps its header: the descriptors
+    the info keys carry are not also in info['mme'], an extra descriptor stays there, and writing it twice is
+    still refused."""
+    chans = sample_channels()
+    info = {"impact_speed": 15.69, "masses": [33697.0, 34019.5], "title": "two-car", "names": ["lead", "trailing"],
+            "comments": ["first", "second"], "mme": {"Driver position object 1": "left"}}
+    first = read_test(write_isomme(tmp_path / "a", "RT03", chans, info))
+    assert first.info["mme"] == {"Driver position object 1": "left"}
+    again = read_test(write_isomme(tmp_path / "b", "RT03", list(first.channels.values()), first.info))
+    assert again.info == first.info
+    for code, c in first.channels.items():
+        assert np.array_equal(again.channels[code].values, c.values)
+    with raises_at(tmp_path / "c" / "RT03", "Title") as err:
+        write_isomme(tmp_path / "c", "RT03", chans, {**info, "mme": {"Title": "other"}})
+    assert "given twice" in err.value.reason
+
+
 def test_isomme_files_read_back_by_pyisomme(tmp_path):
     chans = sample_channels()
     out = write_isomme(tmp_path, "RT02", chans, {})
