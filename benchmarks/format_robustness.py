@@ -9,7 +9,9 @@ the benchmark's settings (`--budget reduced`):
   the opposite sign convention (ISO/TS 13499 filter class P, direction 1, values negated), and the photometric
   displacements thinned to film at 500 frames/s (io.channels.reading_of, processing.preprocess.apply_filters);
 - from contact: every record cut to start at time zero (no pre-impact segment: no noise floor from it, and the
-  vertical accelerometers keep gravity's -1 g, processing.preprocess.static_gravity).
+  vertical accelerometers keep gravity's -1 g, processing.preprocess.static_gravity);
+- film origin: the photometric displacements read from the film's axes, not the target's rest position: +20 mm
+  laterally, -30 mm vertically (processing.preprocess.origin_offset).
 
     python benchmarks/format_robustness.py OUT [--cases ind-001 ind-003 ...] [--seeds 3] [--variants ...]
 
@@ -45,7 +47,8 @@ from drake_railcrash.synthetic.independent_benchmark import _generated, diagnose
 
 CASES = ("ind-001", "ind-003", "ind-018", "ind-019", "ind-025", "ind-027", "ind-029", "ind-030", "ind-044",
          "ind-046")
-VARIANTS = ("as_written", "lab_format", "from_contact")
+VARIANTS = ("as_written", "lab_format", "from_contact", "film_origin")
+FILM_ORIGIN_M = {"DSY": 0.020, "DSZ": -0.030}
 EXTRA = {"11HEAD0000H3ACXA": "g", "10VEHCCG0000AVY0": "rad/s", "10VEHCCG0000STX0": "m/m"}
 
 
@@ -134,10 +137,26 @@ def from_contact(src, dst):
     return dst
 
 
+def film_origin(src, dst):
+    """The copy of src at dst with its transverse displacements offset by FILM_ORIGIN_M (module docstring)."""
+    shutil.copytree(src, dst)
+    for p in dst.rglob(f"{src.name}*"):
+        p.rename(p.with_name(p.name.replace(src.name, dst.name, 1)))
+    chn, listed = _channels(dst)
+    chn.write_text(chn.read_text().replace(src.name, dst.name))
+    for number, code in listed:
+        if code[12:15] in FILM_ORIGIN_M:
+            f = dst / "Channel" / f"{dst.name}.{number}"
+            head, values = _split(f)
+            unit = next(ln for ln in head if ln.startswith("Unit")).split(":", 1)[1].strip()
+            _write_channel(f, head, values + FILM_ORIGIN_M[code[12:15]] * {"m": 1.0, "mm": 1e3}[unit])
+    return dst
+
+
 def _variant(g, name, root):
     if name == "as_written":
         return g
-    make = {"lab_format": lab_format, "from_contact": from_contact}[name]
+    make = {"lab_format": lab_format, "from_contact": from_contact, "film_origin": film_origin}[name]
     out = dict(g)
     for key in ("test", "holdout"):
         src = Path(g[key])

@@ -70,8 +70,7 @@ from drake_railcrash.io.atomic import write_text as _atomic_write
 from drake_railcrash.io.jsonsafe import finite
 from drake_railcrash.processing.cfc import integrate_displacement, integrate_velocity
 from drake_railcrash.processing.preprocess import (PREFERENCE, ImpactTime, apply_filters, detection_channel, filter_chain,
-                                                 gravity_notes, impact_time, late_start_notes, pick_channel,
-                                                 prepare)
+                                                 impact_time, pick_channel, prepare, record_notes)
 from drake_railcrash.io.channels import TestData, channel_notes
 from drake_railcrash.config.parameters import test_conditions
 from drake_railcrash.errors import InputError
@@ -470,7 +469,7 @@ def compare(test: TestData, simulation: TestData, scenario, options: CompareOpti
         ts = Side("test", test, ImpactTime(float(o.t0), float("nan"), 0.0, "given"))
         ss = Side("simulation", simulation, ImpactTime(float(s_ch.time[0]), float("nan"), 0.0,
                                                        "first sample (contact)"))
-    warnings += gravity_notes(test, ts.impact.t0) + late_start_notes(test, ts.impact.t0)
+    warnings += record_notes(test, ts.impact.t0)
     for base in _test_bases(test):
         tc = pick_channel(test.channels, base)
         sc_ = pick_channel(simulation.channels, base, tc.code[15] + PREFERENCE)

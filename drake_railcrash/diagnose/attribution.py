@@ -835,8 +835,8 @@ def diagnose(test, scenario, effect_names=None, options: DiagnoseOptions | None 
     ex = Executor(client)
     target = make_target(test, scenario, opts, stations)
     if target.p is not None:
-        from drake_railcrash.processing.preprocess import gravity_notes, late_start_notes
-        record_notes += gravity_notes(test, target.p.t0) + late_start_notes(test, target.p.t0)
+        from drake_railcrash.processing.preprocess import record_notes as notes_of
+        record_notes += notes_of(test, target.p.t0)
     codes = target_codes(target)
     effs = fx.applicable(effect_names, scenario)
     S_nom = target.energies(target.simulate(scenario, {}, opts))
@@ -1081,8 +1081,8 @@ def evaluate_holdout(d, test, scenario, client=None):
     target = make_target(test, scenario, opts)
     notes = []
     if target.p is not None:
-        from drake_railcrash.processing.preprocess import gravity_notes, late_start_notes
-        notes = gravity_notes(test, target.p.t0) + late_start_notes(test, target.p.t0)
+        from drake_railcrash.processing.preprocess import record_notes
+        notes = record_notes(test, target.p.t0)
     best = d.best()
     changes = best.changes if best else {}
     jobs = [(scenario, target, opts, None)] + ([(scenario, target, opts, changes)] if best else [])

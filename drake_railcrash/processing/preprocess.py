@@ -112,7 +112,7 @@ def gravity_notes(data, t0):
 
 
 LATE_START_S = 0.005
-HELD_LATE = ("DSY", "DSZ")
+TRANSVERSE = ("DSY", "DSZ")
 
 
 def late_start(ch, t0) -> float:
@@ -131,7 +131,7 @@ def late_start(ch, t0) -> float:
 def late_start_notes(data, t0):
     """One line naming the channels of a test (TestData) that start after time zero and are held back to it."""
     held = [(code, late_start(ch, t0)) for code, ch in data.channels.items()
-            if code[12:15] in HELD_LATE and 0.0 < late_start(ch, t0) <= LATE_START_S]
+            if code[12:15] in TRANSVERSE and 0.0 < late_start(ch, t0) <= LATE_START_S]
     if not held:
         return []
     return [f"{', '.join(f'{c} ({1e3 * s:.3g} ms)' for c, s in held)} of {data.source}: the record starts after "
@@ -139,17 +139,47 @@ def late_start_notes(data, t0):
             f"under 1 mm in {1e3 * LATE_START_S:g} ms)"]
 
 
+ORIGIN_SE = 4.0
+
+
+def origin_offset(ch, t0) -> float:
+    """The constant a transverse displacement (DSY, DSZ) reads before impact where that is its film's origin, not
+    motion (0.0 otherwise): the target is at rest then (a car on level track), so the pre-impact mean (at least
+    5 ms of it) is where the film's axes lie once it lies beyond ORIGIN_SE standard errors of the record's noise
+    (std / sqrt(n)); a mean within that is the noise itself and the record is kept as read."""
+    if ch.code[12:15] not in TRANSVERSE:
+        return 0.0
+    pre = ch.values[ch.time < t0 - 1e-3]
+    if pre.size * ch.dt < 0.005 or pre.size < 2:
+        return 0.0
+    mean = float(pre.mean())
+    return mean if abs(mean) > ORIGIN_SE * float(pre.std(ddof=1)) / np.sqrt(pre.size) else 0.0
+
+
+def record_notes(data, t0):
+    """The lines naming what `prepare` does to a test's (TestData's) records beyond the field's zeroing: a static
+    -1 g removed, a late film start held back, a film origin removed."""
+    origin = [(code, origin_offset(ch, t0)) for code, ch in data.channels.items() if origin_offset(ch, t0)]
+    notes = gravity_notes(data, t0) + late_start_notes(data, t0)
+    if origin:
+        notes.append(f"{', '.join(f'{c} ({1e3 * m:+.3g} mm)' for c, m in origin)} of {data.source}: the record "
+                     f"reads a constant before impact, beyond its noise ({ORIGIN_SE:g} standard errors), where the "
+                     f"target is at rest: that film origin is removed")
+    return notes
+
+
 def prepare(ch, t0, remove_mean, lead_s, source):
     """(times, values) of a channel ready to filter: the pre-impact mean removed (if `remove_mean` and the record
-    has a pre-impact segment; without one, a vertical acceleration's static -1 g, `static_gravity`), the first
+    has a pre-impact segment; without one, a vertical acceleration's static -1 g, `static_gravity`; otherwise a
+    transverse displacement's film origin, `origin_offset`), the first
     value held back to lead_s before time zero (for a transverse displacement that starts up to LATE_START_S
     after time zero as well, `late_start`; any other record starting after it is an InputError). Times as
     recorded."""
     t, x, dt = ch.time, ch.values, ch.dt
     late = late_start(ch, t0)
-    if late and (ch.code[12:15] not in HELD_LATE or late > LATE_START_S):
+    if late and (ch.code[12:15] not in TRANSVERSE or late > LATE_START_S):
         raise InputError(source, ch.code, f"record starts at {t[0]:.6g} s, {1e3 * late:.3g} ms after time zero "
-                         f"{t0:.6g} s: only a transverse displacement ({', '.join(HELD_LATE)}) starting within "
+                         f"{t0:.6g} s: only a transverse displacement ({', '.join(TRANSVERSE)}) starting within "
                          f"{1e3 * LATE_START_S:g} ms of time zero is held back to it (late_start)")
     if remove_mean:
         pre = t < t0 - 1e-3
@@ -157,6 +187,8 @@ def prepare(ch, t0, remove_mean, lead_s, source):
             x = x - x[pre].mean()
         elif static_gravity(ch, t0):
             x = x + u.G0
+    else:
+        x = x - origin_offset(ch, t0)
     n_ext = max(0, int(np.ceil((t[0] - (t0 - lead_s)) / dt)))
     if n_ext:
         x = np.concatenate([np.full(n_ext, x[0]), x])
