@@ -81,12 +81,17 @@ def _channels(folder):
     return chn, out
 
 
-def lab_format(src, dst):
-    """The lab-format copy of ISO-MME folder src at dst (module docstring)."""
+def _copy(src, dst):
+    """ISO-MME folder src copied to dst, its files renamed to dst's name; (channel list file, [(number, code)])."""
     shutil.copytree(src, dst)
     for p in dst.rglob(f"{src.name}*"):
         p.rename(p.with_name(p.name.replace(src.name, dst.name, 1)))
-    chn, listed = _channels(dst)
+    return _channels(dst)
+
+
+def lab_format(src, dst):
+    """The lab-format copy of ISO-MME folder src at dst (module docstring)."""
+    chn, listed = _copy(src, dst)
     text = chn.read_text().replace(src.name, dst.name)
     for number, code in listed:
         f = dst / "Channel" / f"{dst.name}.{number}"
@@ -120,10 +125,7 @@ def from_contact(src, dst):
     data = read_test(src)
     c1 = pick_channel(data.channels, detection_base(data.channels, data.source))
     t0 = impact_time(c1).t0
-    shutil.copytree(src, dst)
-    for p in dst.rglob(f"{src.name}*"):
-        p.rename(p.with_name(p.name.replace(src.name, dst.name, 1)))
-    chn, listed = _channels(dst)
+    chn, listed = _copy(src, dst)
     chn.write_text(chn.read_text().replace(src.name, dst.name))
     for number, _ in listed:
         f = dst / "Channel" / f"{dst.name}.{number}"
@@ -139,10 +141,7 @@ def from_contact(src, dst):
 
 def film_origin(src, dst):
     """The copy of src at dst with its transverse displacements offset by FILM_ORIGIN_M (module docstring)."""
-    shutil.copytree(src, dst)
-    for p in dst.rglob(f"{src.name}*"):
-        p.rename(p.with_name(p.name.replace(src.name, dst.name, 1)))
-    chn, listed = _channels(dst)
+    chn, listed = _copy(src, dst)
     chn.write_text(chn.read_text().replace(src.name, dst.name))
     for number, code in listed:
         if code[12:15] in FILM_ORIGIN_M:

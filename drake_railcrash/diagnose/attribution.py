@@ -1074,7 +1074,7 @@ def explain_gap(d):
 def evaluate_holdout(d, test, scenario, client=None):
     """The verdict's effect and fitted parameters applied to a test not used in the fit: gap before and after,
     each with the held-out test's own measurement nuisance fitted (the effect's parameters held); notes: what its
-    processing did that a reader must know (gravity removed, a late film record held back)."""
+    processing did that a reader must know (gravity removed, a late film record held back, a film origin removed)."""
     opts = d.options
     if isinstance(test, dict):
         opts = replace(opts, eval_s=max(opts.eval_s, scenario.simulation.duration_s - opts.sim_margin_s))
