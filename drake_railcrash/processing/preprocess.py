@@ -156,11 +156,46 @@ def origin_offset(ch, t0) -> float:
     return mean if abs(mean) > ORIGIN_SE * float(pre.std(ddof=1)) / np.sqrt(pre.size) else 0.0
 
 
+STRIKE_WINDOW_S = 0.1
+REVERSED_DV = 1.0 * u.MPH
+
+
+def strike_velocity_change(ch, t0) -> float | None:
+    """Velocity change (m/s) a lead car's longitudinal acceleration (code 10VEHC??0000ACX) integrates to over
+    STRIKE_WINDOW_S after time zero, its pre-impact mean removed (None for any other channel). The car whose front
+    end strikes (a wall, or a standing train head on) is slowed: in the ISO sign convention (X forward) this is
+    negative, several m/s at test speeds; white noise of 0.1 g at 10 kHz moves it by about 3 mm/s and a 0.05 g
+    bias by 0.05 m/s."""
+    if not (ch.code.startswith("10VEHC") and ch.code[8:15] == "0000ACX"):
+        return None
+    t, x = ch.time, ch.values
+    pre = t < t0 - 1e-3
+    if pre.sum() * ch.dt >= 0.005:
+        x = x - x[pre].mean()
+    w = (t >= t0) & (t <= t0 + STRIKE_WINDOW_S)
+    return float(np.sum(x[w]) * ch.dt) if w.any() else None
+
+
+def reversed_x_notes(data, t0):
+    """One line naming a lead car's longitudinal accelerations whose velocity change at the strike is positive
+    (`strike_velocity_change` above REVERSED_DV): their sign looks reversed (a mounting, or an axis convention
+    without the ISO/TS 13499 direction code 1-3 that says so). Said, not corrected: a test may be of another kind."""
+    bad = [(code, dv) for code, ch in data.channels.items()
+           if (dv := strike_velocity_change(ch, t0)) is not None and dv > REVERSED_DV]
+    if not bad:
+        return []
+    return [f"{', '.join(f'{c} ({dv / u.MPH:+.3g} mph)' for c, dv in bad)} of {data.source}: velocity change over "
+            f"{1e3 * STRIKE_WINDOW_S:g} ms after time zero is positive, while the car whose front end strikes is "
+            f"slowed (ISO X forward: negative); the channel's sign looks reversed (mounting, or an axis convention "
+            f"without the ISO/TS 13499 direction code 1-3); it is compared as recorded"]
+
+
 def record_notes(data, t0):
-    """The lines naming what `prepare` does to a test's (TestData's) records beyond the field's zeroing: a static
-    -1 g removed, a late film start held back, a film origin removed."""
+    """The lines naming what `prepare` does to a test's (TestData's) records beyond the field's zeroing (a static
+    -1 g removed, a late film start held back, a film origin removed) and a lead car's longitudinal acceleration
+    whose sign looks reversed."""
     origin = [(code, origin_offset(ch, t0)) for code, ch in data.channels.items() if origin_offset(ch, t0)]
-    notes = gravity_notes(data, t0) + late_start_notes(data, t0)
+    notes = gravity_notes(data, t0) + late_start_notes(data, t0) + reversed_x_notes(data, t0)
     if origin:
         notes.append(f"{', '.join(f'{c} ({1e3 * m:+.3g} mm)' for c, m in origin)} of {data.source}: the record "
                      f"reads a constant before impact, beyond its noise ({ORIGIN_SE:g} standard errors), where the "
