@@ -113,6 +113,7 @@ from drake_railcrash.diagnose import effects as fx
 from drake_railcrash.diagnose import intervals as iv
 from drake_railcrash.diagnose import module_conflict as mc
 from drake_railcrash.errors import InputError
+from drake_railcrash.processing import preprocess
 from drake_railcrash.units import FT
 
 from drake_railcrash.diagnose.signals import (FIT_CHANNELS, DiagnoseOptions, channel_band_hz, process_data,
@@ -835,8 +836,7 @@ def diagnose(test, scenario, effect_names=None, options: DiagnoseOptions | None 
     ex = Executor(client)
     target = make_target(test, scenario, opts, stations)
     if target.p is not None:
-        from drake_railcrash.processing.preprocess import record_notes as notes_of
-        record_notes += notes_of(test, target.p.t0)
+        record_notes += preprocess.record_notes(test, target.p.t0)
     codes = target_codes(target)
     effs = fx.applicable(effect_names, scenario)
     S_nom = target.energies(target.simulate(scenario, {}, opts))
@@ -1079,10 +1079,7 @@ def evaluate_holdout(d, test, scenario, client=None):
     if isinstance(test, dict):
         opts = replace(opts, eval_s=max(opts.eval_s, scenario.simulation.duration_s - opts.sim_margin_s))
     target = make_target(test, scenario, opts)
-    notes = []
-    if target.p is not None:
-        from drake_railcrash.processing.preprocess import record_notes
-        notes = record_notes(test, target.p.t0)
+    notes = preprocess.record_notes(test, target.p.t0) if target.p is not None else []
     best = d.best()
     changes = best.changes if best else {}
     jobs = [(scenario, target, opts, None)] + ([(scenario, target, opts, changes)] if best else [])

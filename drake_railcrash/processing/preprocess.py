@@ -83,9 +83,16 @@ def impact_time(channel: Channel, *, threshold_g=0.5, noise_sigma=5.0, persist_s
     return ImpactTime(float(t[k - 1] + min(max(s, 0.0), 1.0) * dt), thr, floor, rule)
 
 
+def pre_impact(ch, t0):
+    """The record's values before t0 - 1 ms if they span at least 5 ms (a pre-impact segment to take a mean or
+    noise from), else None."""
+    pre = ch.time < t0 - 1e-3
+    return ch.values[pre] if pre.sum() * ch.dt >= 0.005 else None
+
+
 def has_pre_impact(ch, t0):
-    """Whether the record has at least 5 ms before t0 - 1 ms (a pre-impact segment to take a mean or noise from)."""
-    return (ch.time < t0 - 1e-3).sum() * ch.dt >= 0.005
+    """Whether the record has a pre-impact segment (`pre_impact`)."""
+    return pre_impact(ch, t0) is not None
 
 
 GRAVITY_BAND_G = 0.25
@@ -130,8 +137,8 @@ def late_start(ch, t0) -> float:
 
 def late_start_notes(data, t0):
     """One line naming the channels of a test (TestData) that start after time zero and are held back to it."""
-    held = [(code, late_start(ch, t0)) for code, ch in data.channels.items()
-            if code[12:15] in TRANSVERSE and 0.0 < late_start(ch, t0) <= LATE_START_S]
+    held = [(code, s) for code, ch in data.channels.items()
+            if code[12:15] in TRANSVERSE and 0.0 < (s := late_start(ch, t0)) <= LATE_START_S]
     if not held:
         return []
     return [f"{', '.join(f'{c} ({1e3 * s:.3g} ms)' for c, s in held)} of {data.source}: the record starts after "
@@ -147,10 +154,8 @@ def origin_offset(ch, t0) -> float:
     motion (0.0 otherwise): the target is at rest then (a car on level track), so the pre-impact mean (at least
     5 ms of it) is where the film's axes lie once it lies beyond ORIGIN_SE standard errors of the record's noise
     (std / sqrt(n)); a mean within that is the noise itself and the record is kept as read."""
-    if ch.code[12:15] not in TRANSVERSE:
-        return 0.0
-    pre = ch.values[ch.time < t0 - 1e-3]
-    if pre.size * ch.dt < 0.005 or pre.size < 2:
+    pre = pre_impact(ch, t0) if ch.code[12:15] in TRANSVERSE else None
+    if pre is None or pre.size < 2:
         return 0.0
     mean = float(pre.mean())
     return mean if abs(mean) > ORIGIN_SE * float(pre.std(ddof=1)) / np.sqrt(pre.size) else 0.0
@@ -168,10 +173,9 @@ def strike_velocity_change(ch, t0) -> float | None:
     bias by 0.05 m/s."""
     if not (ch.code.startswith("10VEHC") and ch.code[8:15] == "0000ACX"):
         return None
-    t, x = ch.time, ch.values
-    pre = t < t0 - 1e-3
-    if pre.sum() * ch.dt >= 0.005:
-        x = x - x[pre].mean()
+    t, x, pre = ch.time, ch.values, pre_impact(ch, t0)
+    if pre is not None:
+        x = x - pre.mean()
     w = (t >= t0) & (t <= t0 + STRIKE_WINDOW_S)
     return float(np.sum(x[w]) * ch.dt) if w.any() else None
 
@@ -190,17 +194,22 @@ def reversed_x_notes(data, t0):
             f"without the ISO/TS 13499 direction code 1-3); it is compared as recorded"]
 
 
+def origin_notes(data, t0):
+    """One line naming the transverse displacements of a test (TestData) whose film origin `prepare` removes."""
+    origin = [(code, m) for code, ch in data.channels.items() if (m := origin_offset(ch, t0))]
+    if not origin:
+        return []
+    return [f"{', '.join(f'{c} ({1e3 * m:+.3g} mm)' for c, m in origin)} of {data.source}: the record reads a "
+            f"constant before impact, beyond its noise ({ORIGIN_SE:g} standard errors), where the target is at "
+            f"rest: that film origin is removed"]
+
+
 def record_notes(data, t0):
     """The lines naming what `prepare` does to a test's (TestData's) records beyond the field's zeroing (a static
     -1 g removed, a late film start held back, a film origin removed) and a lead car's longitudinal acceleration
     whose sign looks reversed."""
-    origin = [(code, origin_offset(ch, t0)) for code, ch in data.channels.items() if origin_offset(ch, t0)]
-    notes = gravity_notes(data, t0) + late_start_notes(data, t0) + reversed_x_notes(data, t0)
-    if origin:
-        notes.append(f"{', '.join(f'{c} ({1e3 * m:+.3g} mm)' for c, m in origin)} of {data.source}: the record "
-                     f"reads a constant before impact, beyond its noise ({ORIGIN_SE:g} standard errors), where the "
-                     f"target is at rest: that film origin is removed")
-    return notes
+    return (gravity_notes(data, t0) + late_start_notes(data, t0) + reversed_x_notes(data, t0)
+            + origin_notes(data, t0))
 
 
 def prepare(ch, t0, remove_mean, lead_s, source):
@@ -217,9 +226,9 @@ def prepare(ch, t0, remove_mean, lead_s, source):
                          f"{t0:.6g} s: only a transverse displacement ({', '.join(TRANSVERSE)}) starting within "
                          f"{1e3 * LATE_START_S:g} ms of time zero is held back to it (late_start)")
     if remove_mean:
-        pre = t < t0 - 1e-3
-        if pre.sum() * dt >= 0.005:
-            x = x - x[pre].mean()
+        pre = pre_impact(ch, t0)
+        if pre is not None:
+            x = x - pre.mean()
         elif static_gravity(ch, t0):
             x = x + u.G0
     else:
