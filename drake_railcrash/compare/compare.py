@@ -74,6 +74,7 @@ from drake_railcrash.processing.preprocess import (PREFERENCE, ImpactTime, apply
 from drake_railcrash.io.channels import TestData, channel_notes
 from drake_railcrash.config.parameters import test_conditions
 from drake_railcrash.errors import InputError
+from drake_railcrash.processing.quality import quality_notes
 from drake_railcrash.processing.metrics import crush_summary, peak_and_mean, peak_times, work_integral
 from drake_railcrash.processing.rating import Iso18571Params, iso18571, sprague_geers
 from drake_railcrash.processing.siv import COMMUTER_FLAIL_M, INTERCITY_FLAIL_M, siv
@@ -469,7 +470,8 @@ def compare(test: TestData, simulation: TestData, scenario, options: CompareOpti
         ts = Side("test", test, ImpactTime(float(o.t0), float("nan"), 0.0, "given"))
         ss = Side("simulation", simulation, ImpactTime(float(s_ch.time[0]), float("nan"), 0.0,
                                                        "first sample (contact)"))
-    warnings += record_notes(test, ts.impact.t0)
+    warnings += record_notes(test, ts.impact.t0) + [f"{n}: compared as recorded, its values there are not "
+                                                     "the quantity" for n in quality_notes(test, ts.impact.t0)]
     for base in _test_bases(test):
         tc = pick_channel(test.channels, base)
         sc_ = pick_channel(simulation.channels, base, tc.code[15] + PREFERENCE)

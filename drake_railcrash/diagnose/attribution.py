@@ -117,7 +117,7 @@ from drake_railcrash.processing import preprocess
 from drake_railcrash.units import FT
 
 from drake_railcrash.diagnose.signals import (FIT_CHANNELS, DiagnoseOptions, channel_band_hz, process_data,
-                                              rigid_view, simulate_processed)
+                                              rigid_view, simulate_processed, valid_samples)
 from drake_railcrash.diagnose.stations import description_path, stations_of
 
 
@@ -136,12 +136,16 @@ class Target:
         if processed is not None:
             self.codes = list(processed.y)
             T = processed.t[-1]
-            self.n_eff = {c: max(2.0 * channel_band_hz(c, opts) * T, 1.0) for c in self.codes}
-            self.energy = {c: self.n_eff[c] * float(np.mean(processed.y[c] ** 2)) for c in self.codes}
+            self.valid = {c: valid_samples(processed, c) for c in self.codes}
+            share = {c: 1.0 if v is None else float(np.mean(v)) for c, v in self.valid.items()}
+            self.n_eff = {c: max(2.0 * channel_band_hz(c, opts) * T * share[c], 1.0) for c in self.codes}
+            self.energy = {c: self.n_eff[c] * float(np.mean(self.kept(c, processed.y[c]) ** 2))
+                           for c in self.codes}
             self.noise = {c: (self.n_eff[c] * processed.noise[c] if processed.noise.get(c) is not None else None)
                           for c in self.codes}
         else:
             self.codes = [k for k in quantities]
+            self.valid = {}
             self.n_eff = {c: 1.0 for c in self.codes}
 
     def simulate(self, scenario, changes, opts):
@@ -149,14 +153,20 @@ class Target:
         return rigid_view(simulate_processed(scenario, changes, opts, target_codes(self),
                                              stations=self.stations or None, detect=self.detect), opts)
 
+    def kept(self, c, x):
+        """The samples of a series on this target's time base that are compared (valid_samples)."""
+        v = self.valid.get(c)
+        return x if v is None else x[v]
+
     @property
     def kind(self):
         return "time histories" if self.p is not None else "quantities"
 
     def residuals(self, sim):
-        """{channel: residual vector} (time histories: sim - test samples; quantities: (sim - test)/tol)."""
+        """{channel: residual vector} (time histories: sim - test at the samples compared, valid_samples;
+        quantities: (sim - test)/tol)."""
         if self.p is not None:
-            return {c: sim.y[c][: len(self.p.t)] - self.p.y[c] for c in self.codes}
+            return {c: self.kept(c, sim.y[c][: len(self.p.t)] - self.p.y[c]) for c in self.codes}
         out = {}
         for c, (val, tol) in self.q.items():
             s = sim.quantities.get(c)
@@ -698,11 +708,24 @@ def make_target(test, scenario, opts, stations=None):
         from drake_railcrash.model.cars import truck_centres
         p = rigid_view(process_data(test, opts), opts)
         desc = opts.stations or description_path(test.source)
-        st = stations_of(list(p.y), test.source, stations if stations is not None else desc,
-                         truck_centres(scenario))
+        st = stations_of(list(p.y) + [c for c in [p.detect] if c not in p.y], test.source,
+                         stations if stations is not None else desc, truck_centres(scenario))
         t = Target(processed=p, opts=opts, stations=st)
     t.scenario = scenario
     return t
+
+
+def left_out_notes(target):
+    """The lines naming what of the test's channels is left out of the fit (a sensor saturated or a signal lost
+    within the record processed: processing.quality, signals.process_data)."""
+    p, out = target.p, []
+    for c, ds in p.defects.items():
+        v = target.valid[c]
+        out.append("; ".join(d.words() for d in ds) + f": {1e3 * (v.size - v.sum()) / target.opts.rate_hz:.0f} ms "
+                   f"of the {1e3 * (v.size - 1) / target.opts.rate_hz:.0f} ms compared left out of the fit (the "
+                   "samples the defects reach through the filters)")
+    return out + ["; ".join(d.words() for d in ds) + ": the channel left out of the fit (too little of it is left)"
+                  for ds in p.left_out.values()]
 
 
 def validation_task(scenario, target, opts):
@@ -836,7 +859,7 @@ def diagnose(test, scenario, effect_names=None, options: DiagnoseOptions | None 
     ex = Executor(client)
     target = make_target(test, scenario, opts, stations)
     if target.p is not None:
-        record_notes += preprocess.record_notes(test, target.p.t0)
+        record_notes += preprocess.record_notes(test, target.p.t0) + left_out_notes(target)
     codes = target_codes(target)
     effs = fx.applicable(effect_names, scenario)
     S_nom = target.energies(target.simulate(scenario, {}, opts))
@@ -1079,7 +1102,7 @@ def evaluate_holdout(d, test, scenario, client=None):
     if isinstance(test, dict):
         opts = replace(opts, eval_s=max(opts.eval_s, scenario.simulation.duration_s - opts.sim_margin_s))
     target = make_target(test, scenario, opts)
-    notes = preprocess.record_notes(test, target.p.t0) if target.p is not None else []
+    notes = preprocess.record_notes(test, target.p.t0) + left_out_notes(target) if target.p is not None else []
     best = d.best()
     changes = best.changes if best else {}
     jobs = [(scenario, target, opts, None)] + ([(scenario, target, opts, changes)] if best else [])

@@ -20,6 +20,7 @@ from scipy.signal import butter, sosfiltfilt
 from drake_railcrash.diagnose import effects as fx
 from drake_railcrash.errors import InputError
 from drake_railcrash.io.atomic import write_bytes
+from drake_railcrash.processing.quality import defects
 from drake_railcrash.processing.preprocess import (apply_filters, difference_sigma, filter_chain, has_pre_impact,
                                                  impact_time, pick_channel, prepare)
 
@@ -27,6 +28,9 @@ CHANNELS = ("?0VEHC??0000ACX?", "?0VEHC??0000ACY?", "?0VEHC??0000ACZ?", "?0VEHCF
 DETECTION = ("10VEHCCG0000ACX", "10VEHCFR0000ACX", "10VEHCRE0000ACX")
 REQUIRED = "10VEHC??0000ACX?"
 LEAD_S = 0.05
+TAIL_S = 0.03
+DEFECT_REACH = 0.01
+MIN_VALID_FRACTION = 0.1
 
 
 @dataclass(frozen=True)
@@ -82,13 +86,26 @@ FIT_CHANNELS = ("all", "acting")
 @dataclass
 class ProcessedSignals:
     """One side's processed channels: y[code] on t (s from time zero, rate_hz), noise variance per channel (or
-    None without a pre-impact record), time zero in the record's own time."""
+    None without a pre-impact record), time zero in the record's own time. A test's channels with defects
+    (processing.quality) within the record processed: defects {base: [Defect]}, reach {base: array} (the defects'
+    indicator processed like the signal: how far, as a fraction of its own size, a defect reaches each sample;
+    valid_samples), and left_out {base: [Defect]} for those too little of which is left."""
     t: np.ndarray
     y: dict
     noise: dict
     t0: float
     quantities: dict = field(default_factory=dict)
     detect: str = DETECTION[0]
+    defects: dict = field(default_factory=dict)
+    reach: dict = field(default_factory=dict)
+    left_out: dict = field(default_factory=dict)
+
+
+def valid_samples(p, code):
+    """The samples of p.y[code] that no defect reaches by more than DEFECT_REACH of its size (a bool array), or
+    None when the channel has no defect."""
+    r = p.reach.get(code)
+    return None if r is None else np.abs(np.asarray(r)[:len(p.t)]) <= DEFECT_REACH
 
 
 def _lowpass(x, rate, f, order):
@@ -115,12 +132,15 @@ def rigid_view(p, opts):
     codes = [c for c in p.y if in_rigid_band(c, opts)]
     if not codes:
         return p
-    y, noise = dict(p.y), dict(p.noise)
+    y, noise, reach = dict(p.y), dict(p.noise), dict(p.reach)
     for c in codes:
         y[c] = _lowpass(np.asarray(p.y[c], float), opts.rate_hz, opts.rigid_band_hz, opts.band_order)
         if noise.get(c) is not None:
             noise[c] = noise[c] * opts.rigid_band_hz / opts.band_hz
-    return replace(p, y=y, noise=noise)
+        if c in reach:
+            reach[c] = np.abs(_lowpass(np.asarray(reach[c], float), opts.rate_hz, opts.rigid_band_hz,
+                                       opts.band_order))
+    return replace(p, y=y, noise=noise, reach=reach)
 
 
 def detection_base(chans, source=None):
@@ -136,7 +156,11 @@ def process_data(data, opts: DiagnoseOptions, codes=None, detect=None, floors=Tr
     characters) to keep (default: every base matching opts.channels); detect: the base fixing time zero (default
     detection_base); floors: estimate each channel's noise floor (a test; a simulation has none): the variance of
     its pre-impact record, or, for a record that starts at contact, the white noise estimated from the
-    sample-to-sample differences after time zero (preprocess.difference_sigma), through the same processing."""
+    sample-to-sample differences after time zero (preprocess.difference_sigma), through the same processing. A
+    test channel whose sensor saturated or whose signal was lost (processing.quality.defects) before the end of the
+    record processed (the interval of evaluation and TAIL_S beyond it) has the samples its defects reach through
+    the same processing by more than DEFECT_REACH left out of the comparison (valid_samples), and is left out
+    whole if under MIN_VALID_FRACTION of its samples remain."""
     chans = data.channels
     detect = detect or detection_base(chans, data.source)
     c1 = pick_channel(chans, detect)
@@ -150,11 +174,13 @@ def process_data(data, opts: DiagnoseOptions, codes=None, detect=None, floors=Tr
                 codes.append(code[:15])
     rate, T = opts.grid_rate_hz, opts.eval_s
     step = int(round(rate / opts.rate_hz))
-    out_y, noise = {}, {}
+    out_y, noise, found, reach, left_out = {}, {}, {}, {}, {}
+    n_out = int(np.floor(T * opts.rate_hz + 1e-6)) + 1
     for base in codes:
         ch = pick_channel(chans, base)
         if ch is None:
             continue
+        bad = [d for d in defects(ch, t0) if d.t_start < t0 + T + TAIL_S] if floors else []
         dt = ch.dt
         if ch.time[-1] - t0 < T - 1e-9:
             raise InputError(data.source, ch.code, f"record ends {ch.time[-1] - t0:.4g} s after time zero; the "
@@ -165,11 +191,21 @@ def process_data(data, opts: DiagnoseOptions, codes=None, detect=None, floors=Tr
         chain = filter_chain(ch.code[15], ch.code[15], 60 if dim == "AC" else 180)
         x = apply_filters(x, dt, chain, data.source)
         t_start = max(t[0], t0 - 0.2)
-        t_stop = min(t[-1], t0 + T + 0.03)
+        t_stop = min(t[-1], t0 + T + TAIL_S)
         tb = t0 + np.arange(int(np.floor((t_start - t0) * rate)), int(np.floor((t_stop - t0) * rate + 1e-6)) + 1) / rate
         z = _lowpass(np.interp(tb, t, x), rate, opts.band_hz, opts.band_order)
         k0 = int(np.argmin(np.abs(tb - t0)))
-        out_y[base] = z[k0::step][: int(np.floor(T * opts.rate_hz + 1e-6)) + 1]
+        if bad:
+            hit = np.zeros(ch.values.size)
+            for d in bad:
+                hit[(ch.time >= d.t_start) & (ch.time <= d.t_end)] = 1.0
+            h = apply_filters(np.interp(t, ch.time, hit, left=0.0, right=hit[-1]), dt, chain, data.source)
+            r = np.abs(_lowpass(np.interp(tb, t, h), rate, opts.band_hz, opts.band_order))[k0::step][:n_out]
+            if np.mean(r <= DEFECT_REACH) < MIN_VALID_FRACTION:
+                left_out[base] = bad
+                continue
+            found[base], reach[base] = bad, r
+        out_y[base] = z[k0::step][:n_out]
         noise[base] = None
         raw_pre = ch.values[ch.time < t0 - 2e-3]
         if has_pre and raw_pre.size >= 50:
@@ -183,9 +219,12 @@ def process_data(data, opts: DiagnoseOptions, codes=None, detect=None, floors=Tr
             zw = _lowpass(np.interp(tb, t, w), rate, opts.band_hz, opts.band_order)
             gain = float(np.var(zw[k0:]))
             noise[base] = var * gain
+    if not out_y:
+        raise InputError(data.source, REQUIRED, "no channel left to compare: "
+                         + "; ".join(d.words() for ds in left_out.values() for d in ds))
     n = min(len(v) for v in out_y.values())
     return ProcessedSignals(np.arange(n) / opts.rate_hz, {k: v[:n] for k, v in out_y.items()}, noise, float(t0),
-                            detect=detect)
+                            detect=detect, defects=found, reach=reach, left_out=left_out)
 
 
 # ------------------------------------------------------------------------------------------------ simulation

@@ -90,7 +90,7 @@ def phases(target, scenario):
     p = target.p
     t = p.t
     a = p.y.get(p.detect)
-    if a is None:
+    if a is None or target.valid.get(p.detect) is not None:
         return [("whole record", 0.0, float(t[-1]))]
     dt = float(t[1] - t[0])
     v0 = conditions.impact_speed_mph(scenario) * u.MPH
@@ -132,9 +132,9 @@ class Validation:
         scale, with its three parts."""
         out = {}
         for c in self.codes:
-            n = self.target.n_eff[c]
-            parts = {"numerical": n * float(np.mean(self.u_num[c] ** 2)),
-                     "input": n * float(np.mean(self.u_input[c] ** 2)), "measurement": n * self.u_d[c] ** 2}
+            n, kept = self.target.n_eff[c], self.target.kept
+            parts = {"numerical": n * float(np.mean(kept(c, self.u_num[c]) ** 2)),
+                     "input": n * float(np.mean(kept(c, self.u_input[c]) ** 2)), "measurement": n * self.u_d[c] ** 2}
             out[c] = {"total": sum(parts.values()), **parts}
         return out
 
@@ -151,8 +151,9 @@ class Validation:
             rows = []
             t = self.target.p.t
             top = channel_band_hz(c, self.opts)
+            kept = self.target.valid.get(c)
             for label, t1, t2 in self.phases:
-                m = (t >= t1) & (t < t2 + 1e-12)
+                m = (t >= t1) & (t < t2 + 1e-12) & (True if kept is None else kept)
                 if not m.any():
                     continue
                 for j, (lo, hi) in enumerate(BANDS_HZ):
@@ -165,10 +166,13 @@ class Validation:
         return out
 
     def derived_table(self, sim):
-        """Per channel and derived quantity: S, D, E = S - D and u_val (u_num, u_input, u_D), SI."""
+        """Per channel and derived quantity: S, D, E = S - D and u_val (u_num, u_input, u_D), SI; none of a
+        channel with defects (Target.valid), whose peak or final value is not the quantity measured."""
         T = (self.n - 1) * self.dt
         out = []
         for c in self.codes:
+            if self.target.valid.get(c) is not None:
+                continue
             qs, qd, qh = (derived(c, y[c][:self.n], self.dt) for y in (sim, self.target.p.y, self.half))
             qb = derived(c, self.base[c][:self.n], self.dt)
             qm = [derived(c, s[c][:self.n], self.dt) for s in self.samples]

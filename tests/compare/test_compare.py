@@ -425,3 +425,20 @@ def test_cli_compare_reads_a_test_with_occupant_and_rotation_channels_as_without
     assert "11HEAD0000H3ACXA (main location HEAD (Head)" in notes[0] and "10VEHCCG0000AVY0" in notes[0]
     assert "10VEHCCG0000AC1P: " in notes[1] and notes[1].endswith(ACX + "0")
     assert "not read" in printed
+
+
+def test_a_saturated_test_accelerometer_is_named_in_the_warnings(saved, tmp_path):
+    """A record clipped at half its peak (a transducer's range exceeded) is compared as recorded, and said to be
+    (processing.quality)."""
+    chans = synthetic_test(saved.channels, [Noise(0.05 * G0, seed=4)], pre_impact_s=0.05, select=SUBSET)
+    acx = next(c for c in chans if c.code == ACX + "0")
+    level = 0.5 * float(np.max(np.abs(acx.values)))
+    clipped = [Channel(c.code, c.name, c.unit, c.t0, c.dt, np.clip(c.values, -level, level)) if c is acx else c
+               for c in chans]
+    plain = compare(load_test(write_isomme(tmp_path / "a", "T", chans, iso_info(saved.res)), saved.scenario),
+                    saved.sim, saved.scenario)
+    bad = compare(load_test(write_isomme(tmp_path / "b", "T", clipped, iso_info(saved.res)), saved.scenario),
+                  saved.sim, saved.scenario)
+    notes = [w for w in bad.warnings if w not in plain.warnings]
+    assert len(notes) == 1 and notes[0].startswith(ACX + "0: ") and "range exceeded" in notes[0]
+    assert notes[0].endswith("compared as recorded, its values there are not the quantity")
