@@ -11,7 +11,10 @@ the benchmark's settings (`--budget reduced`):
 - from contact: every record cut to start at time zero (no pre-impact segment: no noise floor from it, and the
   vertical accelerometers keep gravity's -1 g, processing.preprocess.static_gravity);
 - film origin: the photometric displacements read from the film's axes, not the target's rest position: +20 mm
-  laterally, -30 mm vertically (processing.preprocess.origin_offset).
+  laterally, -30 mm vertically (processing.preprocess.origin_offset);
+- sensor defects: car 1's longitudinal accelerometer with the largest peak saturates, its range half that peak
+  (the samples beyond it read the range), and car 1's first vertical accelerometer loses its signal 80 ms after
+  time zero (it holds the value it had), as when the crush zone cuts a cable (processing.quality).
 
     python benchmarks/format_robustness.py OUT [--cases ind-001 ind-003 ...] [--seeds 3] [--variants ...]
 
@@ -47,7 +50,9 @@ from drake_railcrash.synthetic.independent_benchmark import _generated, diagnose
 
 CASES = ("ind-001", "ind-003", "ind-018", "ind-019", "ind-025", "ind-027", "ind-029", "ind-030", "ind-044",
          "ind-046")
-VARIANTS = ("as_written", "lab_format", "from_contact", "film_origin")
+VARIANTS = ("as_written", "lab_format", "from_contact", "film_origin", "sensor_defects")
+SATURATION_FRACTION = 0.5
+SIGNAL_LOST_S = 0.08
 FILM_ORIGIN_M = {"DSY": 0.020, "DSZ": -0.030}
 EXTRA = {"11HEAD0000H3ACXA": "g", "10VEHCCG0000AVY0": "rad/s", "10VEHCCG0000STX0": "m/m"}
 
@@ -152,10 +157,34 @@ def film_origin(src, dst):
     return dst
 
 
+def sensor_defects(src, dst):
+    """The copy of src at dst with a saturated and a lost channel (module docstring)."""
+    data = read_test(src)
+    t0 = impact_time(pick_channel(data.channels, detection_base(data.channels, data.source))).t0
+    chn, listed = _copy(src, dst)
+    chn.write_text(chn.read_text().replace(src.name, dst.name))
+    files = {code: dst / "Channel" / f"{dst.name}.{number}" for number, code in listed}
+    after = {c: int(np.searchsorted(ch.time, t0)) for c, ch in data.channels.items()}
+    peak = {c: float(np.max(np.abs(_split(files[c])[1][after[c]:]))) for c in data.channels
+            if c.startswith("10VEHC") and c[12:15] == "ACX"}
+    clip = max(peak, key=peak.get)
+    head, values = _split(files[clip])
+    level = SATURATION_FRACTION * peak[clip]
+    _write_channel(files[clip], head, np.clip(values, -level, level))
+    lost = sorted(c for c in data.channels if c.startswith("10VEHC") and c[12:15] == "ACZ")[0]
+    ch = data.channels[lost]
+    head, values = _split(files[lost])
+    k = int(np.searchsorted(ch.time, t0 + SIGNAL_LOST_S))
+    values[k:] = values[k]
+    _write_channel(files[lost], head, values)
+    return dst
+
+
 def _variant(g, name, root):
     if name == "as_written":
         return g
-    make = {"lab_format": lab_format, "from_contact": from_contact, "film_origin": film_origin}[name]
+    make = {"lab_format": lab_format, "from_contact": from_contact, "film_origin": film_origin,
+            "sensor_defects": sensor_defects}[name]
     out = dict(g)
     for key in ("test", "holdout"):
         src = Path(g[key])

@@ -1,0 +1,38 @@
+"""The channels of a folder of tests that processing.quality judges, and the defects it finds there (a
+saturated sensor, a lost signal): on tests with none, the count of false alarms.
+
+    python benchmarks/channel_quality.py TESTS
+"""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from drake_railcrash.diagnose.signals import DiagnoseOptions, process_data
+from drake_railcrash.io.isomme import read_test
+from drake_railcrash.processing.quality import defects, shows_noise
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("tests")
+    a = p.parse_args(argv)
+    n = judged = channels = 0
+    found = []
+    for folder in sorted(q for q in Path(a.tests).iterdir() if q.is_dir()):
+        data = read_test(folder)
+        t0 = process_data(data, DiagnoseOptions(), floors=False).t0
+        for ch in data.channels.values():
+            channels += 1
+            if shows_noise(ch, t0):
+                judged += 1
+                found += [f"{folder.name} {d.words()}" for d in defects(ch, t0)]
+        n += 1
+    print(f"{n} tests, {channels} channels, {judged} judged (a pre-impact record with noise), "
+          f"{len(found)} defects")
+    for line in found:
+        print("  " + line)
+
+
+if __name__ == "__main__":
+    main()
