@@ -63,7 +63,8 @@ def write_diagnosis(out_dir, d, test=None):
 
 
 def _overlays(d):
-    """PNG (base64) overlays of each channel: test, baseline, best fit."""
+    """PNG (base64) overlays of each channel: test, baseline, best fit; shaded where a defect of the test's record
+    leaves its samples out of the fit (Target.valid)."""
     import base64
     t = d.target
     if t.p is None:
@@ -80,6 +81,9 @@ def _overlays(d):
         if fit is not None:
             ax.plot(t.p.t, fit.y[c][: len(t.p.t)], "C3--", lw=1, label=d.verdict)
         ax.set_ylabel(c, fontsize=7)
+        if t.valid.get(c) is not None:
+            ax.fill_between(t.p.t, 0, 1, where=~t.valid[c], color="0.85", transform=ax.get_xaxis_transform(),
+                            label="not compared (sensor defect)")
     axes[0].legend(fontsize=7)
     axes[-1].set_xlabel(f"time from impact (s), 0-{d.options.band_hz:g} Hz")
     fig.tight_layout()

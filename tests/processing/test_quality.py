@@ -179,3 +179,23 @@ def test_a_left_out_detection_channel_still_fixes_the_simulations_time_zero():
     sim = target.simulate(load_scenario("single-car"), {}, opts)
     assert set(sim.y) == set(target.codes) == {"10VEHCFR0000ACX", "10VEHCFR0000ACZ"}
     assert sim.t0 == pytest.approx(0.0, abs=2e-3)
+
+
+def test_the_report_shades_the_samples_not_compared(monkeypatch):
+    """The diagnosis report's overlay shades, on the channel with a defect only, the span its mask leaves out."""
+    from drake_railcrash.diagnose import report
+    opts = DiagnoseOptions(eval_s=0.2)
+    sc = load_scenario("single-car")
+    target = make_target(_test(clip="10VEHCFR0000ACX0"), sc, opts)
+    d = SimpleNamespace(target=target, scenario=sc, baseline={"nuisance": {}}, best=lambda: None, options=opts,
+                        verdict="none")
+    figs = []
+    monkeypatch.setattr(report, "png_bytes", lambda fig, dpi: figs.append(fig) or b"png")
+    report._overlays(d)
+    (fig,) = figs
+    shaded = {ax.get_ylabel(): [c for c in ax.collections] for ax in fig.axes}
+    assert [k for k, v in shaded.items() if v] == ["10VEHCFR0000ACX"]
+    (poly,) = shaded["10VEHCFR0000ACX"]
+    xs = np.concatenate([p.vertices[:, 0] for p in poly.get_paths()])
+    out = target.p.t[~target.valid["10VEHCFR0000ACX"]]
+    assert xs.min() == pytest.approx(out.min(), abs=1e-3) and xs.max() == pytest.approx(out.max(), abs=1e-3)
