@@ -83,6 +83,6 @@ def defects(ch, t0):
     return out
 
 
-def quality_notes(data, t0):
-    """The lines naming every defect of a test's (TestData's) channels after time zero t0."""
-    return [d.words() for ch in data.channels.values() for d in defects(ch, t0)]
+def lost_tail(ch, t0):
+    """The defect after which the record never recovers (`lost` to its last sample), or None."""
+    return next((d for d in defects(ch, t0) if d.kind == "lost" and d.t_end >= ch.time[-1]), None)

@@ -442,3 +442,26 @@ def test_a_saturated_test_accelerometer_is_named_in_the_warnings(saved, tmp_path
     notes = [w for w in bad.warnings if w not in plain.warnings]
     assert len(notes) == 1 and notes[0].startswith(ACX + "0: ") and "range exceeded" in notes[0]
     assert notes[0].endswith("compared as recorded, its values there are not the quantity")
+
+
+def test_a_lost_film_record_ends_where_it_was_lost(saved, tmp_path):
+    """A displacement held from 0.1 s to its end (the film target lost) is taken to end there, so it is not
+    compared over the interval of evaluation, and the warnings say why; the other channels are compared as
+    before."""
+    film = "10FREN000000DSX0"
+    noise = [Noise(0.05 * G0, seed=4), Noise(1e-3, seed=5, codes=film)]
+    chans = synthetic_test(saved.channels, noise, pre_impact_s=0.05, select=SUBSET)
+    ch = next(c for c in chans if c.code == film)
+    x = ch.values.copy()
+    k = int(np.searchsorted(ch.time, 0.1))
+    x[k:] = x[k]
+    lost = [Channel(c.code, c.name, c.unit, c.t0, c.dt, x) if c is ch else c for c in chans]
+    plain = compare(load_test(write_isomme(tmp_path / "a", "T", chans, iso_info(saved.res)), saved.scenario),
+                    saved.sim, saved.scenario)
+    bad = compare(load_test(write_isomme(tmp_path / "b", "T", lost, iso_info(saved.res)), saved.scenario),
+                  saved.sim, saved.scenario)
+    notes = [w for w in bad.warnings if w not in plain.warnings]
+    assert len(notes) == 2
+    assert notes[0].startswith(film + ": ") and notes[0].endswith("the record taken to end where it was lost")
+    assert notes[1] == film[:15] + ": record ends before the interval of evaluation; not compared"
+    assert set(plain.channels) - set(bad.channels) == {film[:15]}

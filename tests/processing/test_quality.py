@@ -15,7 +15,7 @@ from drake_railcrash.diagnose.attribution import left_out_notes, make_target
 from drake_railcrash.diagnose.signals import DiagnoseOptions, process_data, valid_samples
 from drake_railcrash.config.scenario import load_scenario
 from drake_railcrash.io.channels import Channel, TestData
-from drake_railcrash.processing.quality import defects, flat_runs, quality_notes, shows_noise
+from drake_railcrash.processing.quality import defects, flat_runs, lost_tail, shows_noise
 
 G0 = 9.80665
 DT = 5e-5
@@ -56,6 +56,7 @@ def test_a_clip_at_half_the_peak_is_found_where_it_starts_and_ends():
     # the half-sine crosses half its peak at t = 0.1/6 and 0.5/6 s (sin = 1/2); noise moves the crossings
     assert d.kind == "saturated" and d.value == -level
     assert d.t_start == pytest.approx(0.1 / 6, abs=2e-4) and d.t_end == pytest.approx(0.5 / 6, abs=2e-4)
+    assert lost_tail(_channel("10VEHCFR0000ACX0", clipped), 0.0) is None
 
 
 def test_a_signal_held_after_80_ms_is_lost_from_then():
@@ -64,6 +65,7 @@ def test_a_signal_held_after_80_ms_is_lost_from_then():
     x[k:] = x[k]
     (d,) = defects(_channel("10VEHCFR0000ACZ0", x), 0.0)
     assert d.kind == "lost" and d.t_start == pytest.approx(T[k]) and d.t_end == pytest.approx(T[-1])
+    assert lost_tail(_channel("10VEHCFR0000ACZ0", x), 0.0) == d
 
 
 def test_noise_free_and_coarsely_quantized_records_are_not_judged():
@@ -153,7 +155,8 @@ def test_a_defect_after_the_record_processed_keeps_the_channel():
     data = TestData("t", "<t>", {"10VEHCCG0000ACX0": _channel("10VEHCCG0000ACX0", x)})
     p = process_data(data, DiagnoseOptions())
     assert p.left_out == {} and p.defects == {} and "10VEHCCG0000ACX" in p.y
-    assert len(quality_notes(data, p.t0)) == 1
+    (d,) = defects(data.channels["10VEHCCG0000ACX0"], p.t0)
+    assert lost_tail(data.channels["10VEHCCG0000ACX0"], p.t0) == d and d.t_start == pytest.approx(0.4, abs=DT)
 
 
 def test_nothing_left_to_compare_is_an_input_error_naming_the_defects():
