@@ -2,6 +2,10 @@
 saturated sensor, a lost signal): on tests with none, the count of false alarms.
 
     python benchmarks/channel_quality.py TESTS
+    python benchmarks/channel_quality.py OUT/tests --generate-self 5
+
+The second first writes the self-benchmark's tests and held-out tests (synthetic.benchmark, `railcrash
+gap-benchmark`'s cases at 5 seeds) into OUT.
 """
 from __future__ import annotations
 
@@ -16,7 +20,15 @@ from drake_railcrash.processing.quality import defects, shows_noise
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("tests")
+    p.add_argument("--generate-self", type=int, metavar="SEEDS",
+                   help="first write the self-benchmark's cases at SEEDS seeds into TESTS's parent folder")
     a = p.parse_args(argv)
+    if a.generate_self:
+        from drake_railcrash.synthetic.benchmark import _generate_case, benchmark_cases
+        cases = benchmark_cases(a.generate_self)
+        for n, case in enumerate(cases, 1):
+            _generate_case(case, Path(a.tests).parent, 0.45)
+            print(f"[{n}/{len(cases)}] {case[0]} written", flush=True)
     n = judged = channels = 0
     found = []
     for folder in sorted(q for q in Path(a.tests).iterdir() if q.is_dir()):
