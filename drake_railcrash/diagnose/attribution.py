@@ -158,6 +158,13 @@ class Target:
         v = self.valid.get(c)
         return x if v is None else x[v]
 
+    def test_where_compared(self, fill):
+        """The test's processed channels with the samples not compared (valid_samples) taken from `fill` ({channel:
+        samples}, e.g. the baseline's), so that a gap read from them holds nothing of a sensor defect."""
+        n = len(self.p.t)
+        return {c: (y if self.valid.get(c) is None else np.where(self.valid[c], y, np.asarray(fill[c])[:n]))
+                for c, y in self.p.y.items()}
+
     @property
     def kind(self):
         return "time histories" if self.p is not None else "quantities"
@@ -885,7 +892,8 @@ def diagnose(test, scenario, effect_names=None, options: DiagnoseOptions | None 
     if target.p is not None and any(e.data_grid is not None for e in effs):
         y0 = target.simulate(grid_sc, {}, opts).y
         dt = float(target.p.t[1] - target.p.t[0])
-        jobs += [(grid_sc, e.name, u, target, opts) for e in effs for u in e.gap_points(target.p.y, y0, dt)]
+        jobs += [(grid_sc, e.name, u, target, opts) for e in effs
+                 for u in e.gap_points(target.test_where_compared(y0), y0, dt)]
     say(f"coarse grids: {len(jobs)} simulations over {len(effs)} candidates")
     grid = ex.map(grid_task, jobs)
     t_grid = time.perf_counter() - t_start

@@ -138,6 +138,17 @@ def test_the_fit_measures_only_the_samples_compared():
     assert notes[0].startswith("10VEHCFR0000ACX0: ") and "range exceeded" in notes[0]
 
 
+def test_a_gap_read_from_the_test_holds_nothing_of_its_defects():
+    """The flexibility's data grid reads a ringing frequency from test - baseline: where a defect reaches, the
+    test's samples are the baseline's, so that difference is zero there, and elsewhere it is the test's."""
+    target = make_target(_test(clip="10VEHCFR0000ACX0"), load_scenario("single-car"), DiagnoseOptions())
+    base = {c: np.zeros(len(target.p.t) + 5) for c in target.codes}
+    y = target.test_where_compared(base)
+    v = target.valid["10VEHCFR0000ACX"]
+    assert not np.any(y["10VEHCFR0000ACX"][~v]) and np.array_equal(y["10VEHCFR0000ACX"][v], target.p.y["10VEHCFR0000ACX"][v])
+    assert np.array_equal(y["10VEHCCG0000ACX"], target.p.y["10VEHCCG0000ACX"])
+
+
 def test_a_channel_lost_early_is_left_out_whole():
     x = _test(hold="10VEHCFR0000ACZ0").channels
     z = x["10VEHCFR0000ACZ0"].values.copy()
