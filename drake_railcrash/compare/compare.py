@@ -74,7 +74,7 @@ from drake_railcrash.processing.preprocess import (PREFERENCE, ImpactTime, apply
 from drake_railcrash.io.channels import Channel, TestData, channel_notes
 from drake_railcrash.config.parameters import test_conditions
 from drake_railcrash.errors import InputError
-from drake_railcrash.processing.quality import defects, lost_tail
+from drake_railcrash.processing.quality import defects, tail_of
 from drake_railcrash.processing.metrics import crush_summary, peak_and_mean, peak_times, work_integral
 from drake_railcrash.processing.rating import Iso18571Params, iso18571, sprague_geers
 from drake_railcrash.processing.siv import COMMUTER_FLAIL_M, INTERCITY_FLAIL_M, siv
@@ -191,16 +191,16 @@ class Side:
     displacement: dict = field(default_factory=dict)
 
 
-def defect_notes(test, t0):
-    """The lines naming the test's sensor defects after time zero t0 (processing.quality) and what the comparison
-    does with each: a signal lost to the record's end ends the record there (a record that then ends before the
-    interval of evaluation is not compared); any other defect is compared as recorded."""
+def defect_notes(test, found):
+    """The lines naming the test's sensor defects (found: {code: processing.quality.defects}) and what the
+    comparison does with each: a signal lost to the record's end ends the record there (a record that then ends
+    before the interval of evaluation is not compared); any other defect is compared as recorded."""
     out = []
-    for ch in test.channels.values():
-        tail = lost_tail(ch, t0)
+    for code, ch in test.channels.items():
+        tail = tail_of(found[code], ch)
         out += [f"{d.words()}: " + ("the record taken to end where it was lost" if d == tail else
                                     "compared as recorded, its values there are not the quantity")
-                for d in defects(ch, t0)]
+                for d in found[code]]
     return out
 
 
@@ -483,13 +483,14 @@ def compare(test: TestData, simulation: TestData, scenario, options: CompareOpti
         ts = Side("test", test, ImpactTime(float(o.t0), float("nan"), 0.0, "given"))
         ss = Side("simulation", simulation, ImpactTime(float(s_ch.time[0]), float("nan"), 0.0,
                                                        "first sample (contact)"))
-    warnings += record_notes(test, ts.impact.t0) + defect_notes(test, ts.impact.t0)
+    found = {code: defects(ch, ts.impact.t0) for code, ch in test.channels.items()}
+    warnings += record_notes(test, ts.impact.t0) + defect_notes(test, found)
     for base in _test_bases(test):
         tc = pick_channel(test.channels, base)
         sc_ = pick_channel(simulation.channels, base, tc.code[15] + PREFERENCE)
         if sc_ is None:
             continue
-        tail = lost_tail(tc, ts.impact.t0)
+        tail = tail_of(found[tc.code], tc)
         if tail is not None:
             tc = Channel(tc.code, tc.name, tc.unit, tc.t0, tc.dt, tc.values[tc.time < tail.t_start])
         ts.channels[base], ss.channels[base] = tc, sc_

@@ -83,6 +83,12 @@ def defects(ch, t0):
     return out
 
 
+def tail_of(found, ch):
+    """Of a channel's defects `found` (`defects`), the one after which its record never recovers (`lost` to its
+    last sample), or None."""
+    return next((d for d in found if d.kind == "lost" and d.t_end >= ch.time[-1]), None)
+
+
 def lost_tail(ch, t0):
-    """The defect after which the record never recovers (`lost` to its last sample), or None."""
-    return next((d for d in defects(ch, t0) if d.kind == "lost" and d.t_end >= ch.time[-1]), None)
+    """The defect after which the channel's record never recovers, or None (`tail_of`)."""
+    return tail_of(defects(ch, t0), ch)
