@@ -3,9 +3,12 @@ saturated sensor, a lost signal): on tests with none, the count of false alarms.
 
     python benchmarks/channel_quality.py TESTS
     python benchmarks/channel_quality.py OUT/tests --generate-self 5
+    python benchmarks/channel_quality.py TESTS --variant lab_format DIR
 
 The second first writes the self-benchmark's tests and held-out tests (synthetic.benchmark, `railcrash
-gap-benchmark`'s cases at 5 seeds) into OUT.
+gap-benchmark`'s cases at 5 seeds) into OUT. The third writes each test of TESTS into DIR as
+benchmarks/format_robustness.py's variant (lab_format, from_contact, film_origin, sensor_defects) writes it,
+and scans DIR.
 """
 from __future__ import annotations
 
@@ -22,7 +25,20 @@ def main(argv=None):
     p.add_argument("tests")
     p.add_argument("--generate-self", type=int, metavar="SEEDS",
                    help="first write the self-benchmark's cases at SEEDS seeds into TESTS's parent folder")
+    p.add_argument("--variant", nargs=2, metavar=("NAME", "DIR"),
+                   help="write TESTS as format_robustness.py's variant NAME into DIR and scan DIR")
     a = p.parse_args(argv)
+    if a.variant:
+        import format_robustness as fr
+        name, into = a.variant[0], Path(a.variant[1])
+        if name not in fr.WRITERS:
+            p.error(f"--variant: {name!r} is not one of {', '.join(fr.WRITERS)}")
+        make = fr.WRITERS[name]
+        into.mkdir(parents=True, exist_ok=True)
+        for src in sorted(q for q in Path(a.tests).iterdir() if q.is_dir()):
+            if not (into / src.name).is_dir():
+                make(src, into / src.name)
+        a.tests = str(into)
     if a.generate_self:
         from drake_railcrash.synthetic.benchmark import _generate_case, benchmark_cases
         cases = benchmark_cases(a.generate_self)

@@ -180,11 +180,14 @@ def sensor_defects(src, dst):
     return dst
 
 
+WRITERS = {"lab_format": lab_format, "from_contact": from_contact, "film_origin": film_origin,
+           "sensor_defects": sensor_defects}
+
+
 def _variant(g, name, root):
     if name == "as_written":
         return g
-    make = {"lab_format": lab_format, "from_contact": from_contact, "film_origin": film_origin,
-            "sensor_defects": sensor_defects}[name]
+    make = WRITERS[name]
     out = dict(g)
     for key in ("test", "holdout"):
         src = Path(g[key])

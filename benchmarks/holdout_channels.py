@@ -8,6 +8,11 @@ floor, and whether the verdict explained the channel in the fit. The held-out sh
 OUT: a folder of the independent benchmark's cases (generated there if missing; its cache is used and filled),
 diagnosed blind at `--budget reduced` as benchmarks/format_robustness.py does. Prints a table per case and writes
 OUT/holdout_channels.json.
+
+    python benchmarks/holdout_channels.py --summary benchmarks/holdout_channels.json
+
+prints, per case of such a file, the gaps summed by kind: longitudinal accelerations, vertical accelerations, and
+the channels whose test energy is under LOW_ENERGY noise floors (docs/diagnosis.md, "Where the held-out gap lies").
 """
 from __future__ import annotations
 
@@ -26,6 +31,8 @@ from drake_railcrash.io.jsonsafe import finite
 from drake_railcrash.synthetic import independent as ind
 from drake_railcrash.synthetic.independent_benchmark import _generated, diagnose_case, stated_scenario
 
+LOW_ENERGY = 3.0
+
 
 def channel_rows(row, target):
     """[(channel, gap before, gap after, E/N, S0/N, explained)] of a diagnosed case's held-out test."""
@@ -40,12 +47,37 @@ def channel_rows(row, target):
     return out
 
 
+def summary(result):
+    """{case: {kind: (sum of gaps before, after, channels)}} of a holdout_channels.json's contents."""
+    kinds = {"all channels": lambda c: True,
+             "longitudinal accelerations": lambda c: c["channel"][12:15] == "ACX",
+             "vertical accelerations": lambda c: c["channel"][12:15] == "ACZ",
+             f"test energy under {LOW_ENERGY:g} noise floors":
+                 lambda c: c["energy_over_noise"] is not None and c["energy_over_noise"] < LOW_ENERGY}
+    out = {}
+    for cid, r in result.items():
+        out[cid] = {k: (sum(c["gap_before"] for c in r["channels"] if f(c)),
+                        sum(c["gap_after"] for c in r["channels"] if f(c)),
+                        sum(1 for c in r["channels"] if f(c))) for k, f in kinds.items()}
+    return out
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("out")
-    p.add_argument("--cases", nargs="+", required=True)
+    p.add_argument("out", nargs="?")
+    p.add_argument("--cases", nargs="+")
     p.add_argument("--seeds", type=int, default=3)
+    p.add_argument("--summary", metavar="JSON", help="print the sums by kind of a holdout_channels.json")
     a = p.parse_args(argv)
+    if a.summary:
+        result = json.loads(Path(a.summary).read_text())
+        for cid, kinds in summary(result).items():
+            print(f"{cid} {result[cid]['truth']}: held-out shrinkage {100 * result[cid]['shrinkage']:.0f}%")
+            for k, (g0, g1, n) in kinds.items():
+                print(f"  {k} ({n} channels): {g0:.3g} -> {g1:.3g}")
+        return
+    if not a.out or not a.cases:
+        p.error("OUT and --cases are needed unless --summary is given")
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     cases = {c["id"]: c for c in ind.benchmark_cases(a.seeds)}
