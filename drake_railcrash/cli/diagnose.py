@@ -51,8 +51,9 @@ def add_parsers(sub):
     p.add_argument("--eval-s", type=float, default=0.3, help="interval of evaluation from impact, s")
     p.add_argument("--no-report", action="store_true", help="skip the comparison maps and overlays")
     p.add_argument("--stations", help="test description (TOML, [stations] \"<channel code>\" = x_ft forward of the "
-                   "car body CG) giving each accelerometer's station (default: <test>.toml beside the test, else "
-                   "the channel's location code: FR, CG, RE)")
+                   "car body CG; [mounts] \"<channel code>\" = { x_ft = ..., z_ft_above_rail = ... } where the "
+                   "height is known) giving each accelerometer's station (default: <test>.toml beside the test, else "
+                   "the channel's location code: FR, CG, RE, on the CG's height)")
     p.add_argument("--no-validation", action="store_true",
                    help="skip the validation uncertainty (time-step convergence and input Monte Carlo)")
     p.add_argument("--mc-samples", type=int, default=None,

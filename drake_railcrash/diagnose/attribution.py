@@ -118,7 +118,7 @@ from drake_railcrash.units import FT
 
 from drake_railcrash.diagnose.signals import (FIT_CHANNELS, DiagnoseOptions, channel_band_hz, process_data,
                                               rigid_view, simulate_processed, valid_samples)
-from drake_railcrash.diagnose.stations import description_path, stations_of
+from drake_railcrash.diagnose.stations import Mount, description_path, station_x, stations_of
 
 
 
@@ -660,7 +660,8 @@ class Diagnosis:
             "comparison": self.comparison,
             "noise_floor": ({c: t.noise[c] for c in t.codes} if t.p is not None else "quantity tolerances"),
             "channels": t.codes,
-            "stations_ft": {c: x / FT for c, x in t.stations.items()},
+            "stations_ft": {c: station_x(x) / FT for c, x in t.stations.items()},
+            "mount_heights_ft": {c: x.height / FT for c, x in t.stations.items() if isinstance(x, Mount)},
             "validation": self.validation,
             "unexplained": self.unexplained,
             "module_check": self.module_check,

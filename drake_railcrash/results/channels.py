@@ -54,18 +54,18 @@ def channels_of(res):
     return out
 
 
-def station_acceleration(res, position, x_m):
+def station_acceleration(res, position, x_m, height_m=None):
     """Acceleration (n, 3), m/s^2, car body frame (x forward, y left, z up), at the point x_m forward of car
-    `position`'s CG on the body's axis: v_P = v + omega x R r differentiated (a rigid body: a + alpha x r + omega x
-    (omega x r)); on a flexible body (model.flexibility.body_segments) the segments are the nodes of a lumped bar at
-    their centres of mass, and a point moves axially by the linear shape functions between neighbouring nodes, v_P +
-    R x_hat du/dt + omega x R x_hat u with u = sum_i N_i(x) u_i (u_i each segment's joint coordinate, 0 for the
-    front one; a point ahead of the front node moves with the front segment, one behind the rear node with the
-    rear). A collision run's vehicles:
-    results.collision.collision_station_acceleration."""
+    `position`'s CG, on the body's axis or (height_m) that height above the top of rail at rest: v_P = v + omega x
+    R r differentiated (a rigid body: a + alpha x r + omega x (omega x r)); on a flexible body
+    (model.flexibility.body_segments) the segments are the nodes of a lumped bar at their centres of mass, and a
+    point moves axially by the linear shape functions between neighbouring nodes, v_P + R x_hat du/dt + omega x R
+    x_hat u with u = sum_i N_i(x) u_i (u_i each segment's joint coordinate, 0 for the front one; a point ahead of
+    the front node moves with the front segment, one behind the rear node with the rear). A collision run's
+    vehicles: results.collision.collision_station_acceleration."""
     if getattr(res, "kind", "wall") == "collision":
         from drake_railcrash.results.collision import collision_station_acceleration
-        return collision_station_acceleration(res, position, x_m)
+        return collision_station_acceleration(res, position, x_m, height_m)
     m = res.run.model
     plant = m.plant
     car = next(c for c in m.cars if c.position == position)
@@ -75,7 +75,7 @@ def station_acceleration(res, position, x_m):
     qs, vs = b.floating_positions_start(), nq + b.floating_velocities_start_in_v()
     R = rotations(X[qs:qs + 4].T)
     w, v = X[vs:vs + 3].T, X[vs + 3:vs + 6].T
-    r = np.array([x_m, 0.0, 0.0])
+    r = np.array([x_m, 0.0, 0.0 if height_m is None else height_m - X[qs + 6, 0]])
     vp = v + np.cross(w, np.einsum("nij,j->ni", R, r))
     flex = body_segments(plant, m.params, car)
     if flex is not None:
@@ -86,18 +86,20 @@ def station_acceleration(res, position, x_m):
 
 def station_channels(res, stations):
     """Accelerometer channels at given stations: {code base (15 characters, ISO/TS 13499, e.g. 10VEHCRE0000ACX):
-    x_m forward of that car's CG} -> [Channel] (unfiltered, ISO sign), so a simulated channel is taken where the
-    test's accelerometer sat."""
+    x_m forward of that car's CG, or a diagnose.stations.Mount (x_m, height above the rail)} -> [Channel]
+    (unfiltered, ISO sign), so a simulated channel is taken where the test's accelerometer sat."""
     t = res.run.t
     dt = float(np.median(np.diff(t)))
     axis = {"X": 0, "Y": 1, "Z": 2}
     out, cache = [], {}
-    for base, x in stations.items():
+    for base, st in stations.items():
         pos, d = int(base[0]), base[14]
-        key = (pos, round(float(x), 9))
+        x, h = (float(st[0]), float(st[1])) if isinstance(st, tuple) else (float(st), None)
+        key = (pos, round(x, 9), None if h is None else round(h, 9))
         if key not in cache:
-            cache[key] = station_acceleration(res, pos, float(x))
-        out.append(Channel(base + "0", f"car {pos} acceleration {d} at {x:+.3f} m from the CG", "g",
+            cache[key] = station_acceleration(res, pos, x, h)
+        where = f"{x:+.3f} m from the CG" + ("" if h is None else f", {h:.3f} m above the rail")
+        out.append(Channel(base + "0", f"car {pos} acceleration {d} at {where}", "g",
                            float(t[0]), dt, to_iso_sign(d, cache[key][:, axis[d]])))
     return out
 
@@ -115,7 +117,7 @@ def iso_info(res):
 
 def simulation_data(res, name="simulation", stations=None) -> TestData:
     """A run's Results as ISO channels (channels_of) with its ISO-MME test information; stations ({code base:
-    x_m}, station_channels) replace the channels of those bases by the acceleration at the test's station."""
+    x_m or Mount}, station_channels) replace the channels of those bases by the acceleration at the test's station."""
     chans = {c.code: c for c in channels_of(res)}
     if stations:
         chans = {k: c for k, c in chans.items() if k[:15] not in stations}

@@ -461,17 +461,19 @@ def collision_channels(res):
     return out
 
 
-def collision_station_acceleration(res, position, x_m):
+def collision_station_acceleration(res, position, x_m, height_m=None):
     """Acceleration (n, 3), m/s^2, in vehicle `position`'s frame (1-based, collision_channels' order; x forward,
-    z up) at the point x_m forward of its CG on the body's axis: the rigid body's a + alpha x r + omega x (omega x
-    r), as results.channels.station_acceleration for the wall model's cars."""
+    z up) at the point x_m forward of its CG, on the body's axis or (height_m) that height above the top of rail at
+    rest: the rigid body's a + alpha x r + omega x (omega x r), as results.channels.station_acceleration for the
+    wall model's cars."""
     m = res.run.model
     if not 1 <= position <= len(m.vehicles):
         raise ValueError(f"vehicle position {position} outside 1..{len(m.vehicles)}")
     X, t = res.run.x, res.run.t
-    R, _, vs = _body_pose(X, m.plant.num_positions(), m.vehicles[position - 1].body)
+    R, p, vs = _body_pose(X, m.plant.num_positions(), m.vehicles[position - 1].body)
     w, v = X[vs:vs + 3].T, X[vs + 3:vs + 6].T
-    vp = v + np.cross(w, np.einsum("nij,j->ni", R, np.array([x_m, 0.0, 0.0])))
+    r = np.array([x_m, 0.0, 0.0 if height_m is None else height_m - p[0, 2]])
+    vp = v + np.cross(w, np.einsum("nij,j->ni", R, r))
     return np.einsum("nji,nj->ni", R, np.gradient(vp, t, axis=0))
 
 

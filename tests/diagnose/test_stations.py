@@ -9,8 +9,10 @@ from drake_railcrash import units as u
 from drake_railcrash.config.collision import CollisionParams
 from drake_railcrash.config.scenario import load_scenario
 from drake_railcrash.diagnose.stations import (
+    Mount,
     description_path,
     read_description,
+    station_x,
     stations_of,
 )
 from drake_railcrash.errors import InputError
@@ -96,6 +98,73 @@ def test_a_description_overrides_and_bad_ones_name_file_and_field(tmp_path):
         assert field in str(e.value)
     with pytest.raises(InputError, match="10VEHCMI0000ACX"):
         stations_of(["10VEHCMI0000ACX"], "t")
+
+
+def test_mounts_give_the_height_and_bad_ones_name_file_and_field(tmp_path):
+    """[mounts] gives a height above the rail (a Mount) beside [stations]' x, or the x itself; a code without a
+    height stays a float on the body's axis."""
+    good = tmp_path / "t.toml"
+    good.write_text('[stations]\n"10VEHCFR0000ACX" = 29.75\n"10VEHCCG0000ACZ" = 0.0\n\n[mounts]\n'
+                    '"10VEHCFR0000ACX" = { station = "FR", x_ft = 29.75, z_ft_above_rail = 3.725, car = 1 }\n'
+                    '"20VEHCRE0000ACZ0" = { x_ft = -20.0, z_ft_above_rail = 4.0 }\n')
+    d = read_description(good)
+    assert d["10VEHCFR0000ACX"] == Mount(pytest.approx(29.75 * u.FT), pytest.approx(3.725 * u.FT))
+    assert d["20VEHCRE0000ACZ"] == Mount(pytest.approx(-20.0 * u.FT), pytest.approx(4.0 * u.FT))
+    assert d["10VEHCCG0000ACZ"] == 0.0 and not isinstance(d["10VEHCCG0000ACZ"], Mount)
+    st = stations_of(["10VEHCFR0000ACX", "20VEHCRE0000ACZ", "10VEHCCG0000ACZ"], "t", good)
+    assert st == d
+    assert [station_x(v) for v in st.values()] == pytest.approx([29.75 * u.FT, -20.0 * u.FT, 0.0])
+    for text, field in (
+            ('[stations]\n"10VEHCFR0000ACX" = 29.75\n[mounts]\n"10VEHCFR0000ACX" = { x_ft = 28.0 }\n',
+             "mounts.10VEHCFR0000ACX.x_ft"),
+            ('[mounts]\n"10VEHCFR0000ACX" = { z_ft_above_rail = 3.7 }\n', "mounts.10VEHCFR0000ACX.x_ft"),
+            ('[mounts]\n"10VEHCFR0000ACX" = { x_ft = 29.75, z_ft_above_rail = -1.0 }\n',
+             "mounts.10VEHCFR0000ACX.z_ft_above_rail"),
+            ('[mounts]\n"10VEHCFR0000ACX" = { x_ft = 29.75, z_ft_above_rail = "low" }\n',
+             "mounts.10VEHCFR0000ACX.z_ft_above_rail"),
+            ('[mounts]\n"10VEHCFR0000ACX" = { x_ft = 29.75, z_ft_above_rail = 3.7, car = 2 }\n',
+             "mounts.10VEHCFR0000ACX.car"),
+            ('[mounts]\n"10VEHCFR0000ACX" = 3.7\n', "mounts.10VEHCFR0000ACX"),
+            ('[mounts]\n"10VEHCFR0000DSX" = { x_ft = 1.0 }\n', "mounts.10VEHCFR0000DSX"),
+            ("mounts = 1\n", "mounts")):
+        bad = tmp_path / "bad.toml"
+        bad.write_text(text)
+        with pytest.raises(InputError) as e:
+            read_description(bad)
+        assert str(bad) in str(e.value) and field in str(e.value)
+
+
+@pytest.mark.slow
+def test_a_mounted_station_reads_the_point_drake_moves():
+    """A station at a height above the rail: its acceleration is the time derivative of the point's velocity in
+    the plant's own kinematics (the body's spatial velocity shifted to the point, SpatialVelocity.Shift, over the
+    logged states), expressed in the body frame; on the CG's height it is the axis station, and below the CG a
+    pitching body's X reading differs."""
+    from drake_railcrash.pipeline import run
+    from drake_railcrash.results.channels import simulation_data, station_acceleration
+    sc = load_scenario("single-car", {"simulation.duration_s": 0.15, "front_face.enabled": True})
+    res, _ = run(sc)
+    m = res.run.model
+    plant, b = m.plant, m.cars[0].body
+    X, t = res.run.x, res.run.t
+    z0 = X[b.floating_positions_start() + 6, 0]
+    x, h = 29.75 * u.FT, 3.725 * u.FT
+    ctx = plant.CreateDefaultContext()
+    vel, rot = np.empty((t.size, 3)), np.empty((t.size, 3, 3))
+    for k in range(t.size):
+        plant.SetPositionsAndVelocities(ctx, X[:, k])
+        R = plant.EvalBodyPoseInWorld(ctx, b).rotation()
+        rot[k] = R.matrix()
+        vel[k] = plant.EvalBodySpatialVelocityInWorld(ctx, b).Shift(R.multiply([x, 0.0, h - z0])).translational()
+    expect = np.einsum("nji,nj->ni", rot, np.gradient(vel, t, axis=0))
+    got = station_acceleration(res, 1, x, h)
+    assert np.max(np.abs(got - expect)) < 1e-6 * np.max(np.abs(expect))
+    axis = station_acceleration(res, 1, x)
+    assert np.max(np.abs(station_acceleration(res, 1, x, z0) - axis)) < 1e-9 * np.max(np.abs(axis))
+    assert np.max(np.abs(got[:, 0] - axis[:, 0])) > 0.05 * u.G0
+    data = simulation_data(res, stations={"10VEHCFR0000ACX": Mount(x, h)})
+    ch = data.channels["10VEHCFR0000ACX0"]
+    assert np.allclose(ch.values, got[:, 0], atol=1e-12) and "above the rail" in ch.name
 
 
 @pytest.mark.slow
