@@ -9,10 +9,10 @@ the front and rear body bolsters, over that vehicle's truck centres in the scena
 locomotive, 20 ft on the freight car).
 
 An accelerometer's height matters on a pitching or rolling body (alpha x r: a floor-level accelerometer below the
-CG reads the pitch's angular acceleration times its depth in X). The description's [mounts] table gives it: "<channel code>" = { x_ft = ..., z_ft_above_rail = ...
-} (the independent generator writes it so; `station` and `car` may stand beside them and `car` must be the code's
-test object). A mounted station is a Mount (x forward of the CG, height above the rail, m); a station without a
-height is a float x on the body's axis, at the CG's height, as before.
+CG reads the pitch's angular acceleration times its depth in X). The description's [mounts] table gives it:
+"<channel code>" = { x_ft = ..., z_ft_above_rail = ... }, with `station` (a label) and `car` (the code's test
+object) allowed beside them. A mounted station is a Mount (x forward of the CG, height above the rail, m); a
+station without a height is a float x on the body's axis, at the CG's height.
 """
 from __future__ import annotations
 
@@ -28,6 +28,7 @@ BOLSTER_X_FT = 29.75
 FINE1_X_FT = {"CG": 0.0, "FR": BOLSTER_X_FT, "RE": -BOLSTER_X_FT}
 MAX_STATION_FT = 60.0
 MAX_HEIGHT_FT = 20.0
+MOUNT_KEYS = {"x_ft", "z_ft_above_rail", "station", "car"}
 
 
 class Mount(NamedTuple):
@@ -100,6 +101,9 @@ def read_description(path):
         base = _code(path, field, code)
         if not isinstance(m, dict):
             raise InputError(path, field, "must be a table { x_ft = ..., z_ft_above_rail = ... }")
+        unknown = sorted(set(m) - MOUNT_KEYS)
+        if unknown:
+            raise InputError(path, f"{field}.{unknown[0]}", f"unknown key (known: {', '.join(sorted(MOUNT_KEYS))})")
         if "car" in m and (isinstance(m["car"], bool) or m["car"] != (int(base[0]) if base[0].isdigit() else None)):
             raise InputError(path, f"{field}.car", f"{m['car']!r} is not the code's test object {base[0]!r}")
         if "x_ft" in m:
@@ -121,9 +125,10 @@ def read_description(path):
 
 def stations_of(bases, source, description=None, bolsters=None):
     """{base: station} of every acceleration base in `bases`: the description's (a path, or a dict from
-    read_description: x_m, or a Mount where the description gives the height) or the fine location 1 code's, FR and RE at the vehicle's own truck centres `bolsters`
-    ([(front_m, rear_m)] by vehicle position, model.cars.truck_centres; None: the thesis car's); InputError if
-    neither gives it, or (with bolsters) if a code's test object is not one of the scenario's vehicles."""
+    read_description: x_m, or a Mount where it gives the height) or the fine location 1 code's, FR and RE at the
+    vehicle's own truck centres `bolsters` ([(front_m, rear_m)] by vehicle position, model.cars.truck_centres;
+    None: the thesis car's); InputError if neither gives it, or (with bolsters) if a code's test object is not one
+    of the scenario's vehicles."""
     given = read_description(description) if isinstance(description, (str, Path)) else dict(description or {})
     out = {}
     for b in bases:

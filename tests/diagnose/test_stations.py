@@ -125,6 +125,8 @@ def test_mounts_give_the_height_and_bad_ones_name_file_and_field(tmp_path):
             ('[mounts]\n"10VEHCFR0000ACX" = { x_ft = 29.75, z_ft_above_rail = 3.7, car = 2 }\n',
              "mounts.10VEHCFR0000ACX.car"),
             ('[mounts]\n"10VEHCFR0000ACX" = 3.7\n', "mounts.10VEHCFR0000ACX"),
+            ('[mounts]\n"10VEHCFR0000ACX" = { x_ft = 29.75, z_ft_above_rails = 3.7 }\n',
+             "mounts.10VEHCFR0000ACX.z_ft_above_rails"),
             ('[mounts]\n"10VEHCFR0000DSX" = { x_ft = 1.0 }\n', "mounts.10VEHCFR0000DSX"),
             ("mounts = 1\n", "mounts")):
         bad = tmp_path / "bad.toml"
