@@ -41,7 +41,8 @@ class Defect:
     def words(self):
         what = ("at the record's extreme (the transducer's range exceeded?)" if self.kind == "saturated"
                 else "held at one value (the signal lost?)")
-        return f"{self.code}: {1e3 * (self.t_end - self.t_start):.3g} ms of identical samples from {self.t_start:.6g} s, {what}"
+        return (f"{self.code}: {1e3 * (self.t_end - self.t_start):.3g} ms of identical samples from "
+                f"{self.t_start:.6g} s, {what}")
 
 
 def flat_runs(x, min_len):
