@@ -74,6 +74,11 @@ Decisions near the margin: a refined candidate that meets every other criterion 
 margin of it (near_margin) is refined on from its fit, and the baseline's nuisance with it (_settle_margin), so that
 where a budget-limited fit stopped does not decide the verdict.
 
+Near ties: when the best candidate passes the margin and others lie within the margin of its BIC (near_tie), each
+of them is searched wider (_break_tie: every parameter scanned over its fit range, TIE_SCAN_LEVELS levels, one at a
+time and twice round for two or more, then refined), so that a narrow valley between the coarse grid's levels (the
+suspension's) does not leave the ranking to where each fit stopped (`tie_searched`).
+
 Nuisance at its bound: a fitted speed or mass scale within 5% of its bound is a warning (the nuisance absorbs a
 gap that may be model-form error); the candidates' grids and refinements then start from the stated conditions,
 not from the baseline's bound. Stations: each accelerometer's simulated channel is taken at its station on the car
@@ -586,6 +591,76 @@ def _settle_margin(scenario, cands, args, target, opts, ex, S0, nz0, say):
                                                  for c in near}, "simulations": n}
 
 
+TIE_SCAN_LEVELS = 33
+TIE_SCAN_PASSES = 2
+
+
+def near_tie(cands, args, opts):
+    """The refined candidates whose order a better optimum could reverse: the best by BIC when its Delta BIC
+    passes the margin (a verdict is at stake), with every other refined candidate (args: name -> (effects, fit,
+    grid size)) whose BIC lies within bic_margin of it; [] when there is no such other."""
+    if not cands or cands[0].criterion["delta_vs_baseline"] >= -opts.bic_margin:
+        return []
+    tied = [c for c in cands if c.bic - cands[0].bic < opts.bic_margin and args[c.name][1]["nfev"] > 0]
+    return tied if len(tied) >= 2 else []
+
+
+def _scan_task(scenario, name, unit, target, opts, codes):
+    """One point of a tie's coordinate scan (a Dask task): (unit coordinates, -2 ln L on codes, energies)."""
+    u, S = grid_task(scenario, name, unit, target, opts)
+    return u, target.neg2loglik(S, codes), S
+
+
+def _break_tie(scenario, cands, args, target, opts, ex, S0, say):
+    """A wider search where the verdict turns on which of near-tied candidates (near_tie) the optimiser placed
+    better. A bounded refinement stays within one grid spacing of its start, and a likelihood with narrow valleys
+    (the suspension's: on the self-benchmark's suspension_tuning-2 the CG's vertical acceleration residual is 80
+    times larger at a stiffness scale of 0.461 than at the truth, 0.492) can hide the best point between the
+    coarse grid's levels: two candidates a fraction of the margin apart are then ranked by where each
+    fit stopped, not by the test. Each tied candidate is scanned one parameter at a time over TIE_SCAN_LEVELS
+    levels of its fit range (the others and the nuisance held at the best point so far), refined from the scan's
+    best point with a fresh budget, and keeps the better of that and its fit; the candidates are then re-ranked.
+    Returns (candidates, args, record): {candidate: [Delta BIC before, after]} and the simulations run."""
+    tied = near_tie(cands, args, opts)
+    if not tied:
+        return cands, args, {"candidates": {}, "simulations": 0}
+    say(f"near tie ({', '.join(c.name for c in tied)} within {opts.bic_margin:g} of BIC): scanning each "
+        f"parameter over {TIE_SCAN_LEVELS} levels")
+    n_nz = len(nuisance_parameters(opts))
+    n, starts, scanned = 0, [], []
+    for c in tied:
+        effs, f, _ = args[c.name]
+        (e,) = effs
+        fc = fit_codes(target, effs, opts)
+        k = len(e.parameters)
+        u = list(f["unit"][:k])
+        sc = nuisance_scenario(scenario, f["nuisance"])
+        best_l, best_S = target.neg2loglik(f["S"], fc), f["S"]
+        for j in list(range(k)) * (TIE_SCAN_PASSES if k > 1 else 1):
+            pts = [tuple(u[:j] + [float(v)] + u[j + 1:]) for v in np.linspace(0.0, 1.0, TIE_SCAN_LEVELS)]
+            for w, ll, S in ex.map(_scan_task, [(sc, e.name, w, target, opts, fc) for w in pts]):
+                if ll < best_l:
+                    best_l, best_S, u = ll, S, list(w)
+            n += len(pts)
+        scanned.append(k * TIE_SCAN_LEVELS * (TIE_SCAN_PASSES if k > 1 else 1))
+        starts.append((scenario, [e.name], u + list(f["unit"][k:]), target, opts, best_S,
+                       np.concatenate([_spacing(e), np.ones(n_nz)])))
+    done = ex.map(refine_task, starts)
+    for c, g, m in zip(tied, done, scanned):
+        effs, old, ng = args[c.name]
+        n += g["nfev"]
+        fc = fit_codes(target, effs, opts)
+        kept = {**g, "nfev": old["nfev"] + g["nfev"]} if target.neg2loglik(g["S"], fc) < \
+            target.neg2loglik(old["S"], fc) else old
+        args[c.name] = (effs, kept, ng + m)
+    bic0, gap0 = target.bic(S0, n_nz), target.gap(S0)
+    before = {c.name: c.criterion["delta_vs_baseline"] for c in tied}
+    cands = sorted((_candidate(name, *a[:2], target, S0, bic0, gap0, opts, a[2]) for name, a in args.items()),
+                   key=lambda c: c.bic)
+    after = {c.name: c.criterion["delta_vs_baseline"] for c in cands}
+    return cands, args, {"candidates": {k: [v, after[k]] for k, v in before.items()}, "simulations": n}
+
+
 def meets(c, opts):
     """Whether candidate c meets the verdict's criteria: as decided (on its all-channel fit) when its parameters
     were refitted on the channels it acts through after the decision (module check), else _accept."""
@@ -663,6 +738,7 @@ class Diagnosis:
     pair_test: dict | None = None
     module_check: dict | None = None
     refined_near_margin: dict = field(default_factory=dict)
+    tie_searched: dict = field(default_factory=dict)
 
     def best(self):
         if self.verdict == "none":
@@ -722,6 +798,7 @@ class Diagnosis:
             "unexplained": self.unexplained,
             "module_check": self.module_check,
             "refined_near_margin": self.refined_near_margin,
+            "tie_searched": self.tie_searched,
             "warnings": self.warnings,
             "options": {k: v for k, v in asdict(self.options).items() if k != "cache_dir"},
             "timing": self.timing,
@@ -987,6 +1064,7 @@ def diagnose(test, scenario, effect_names=None, options: DiagnoseOptions | None 
     cands = sorted((_candidate(n, *a[:2], target, S0, bic0, gap0, opts, a[2]) for n, a in args.items()),
                    key=lambda c: c.bic)
     cands, args, S0, nz0, settled = _settle_margin(scenario, cands, args, target, opts, ex, S0, nz0, say)
+    cands, args, tie = _break_tie(scenario, cands, args, target, opts, ex, S0, say)
     bic0, gap0 = target.bic(S0, n_nz), target.gap(S0)
     t_fit = time.perf_counter() - t_start
     pair, pairs, n_pair_sims = None, [], 0
@@ -1028,7 +1106,7 @@ def diagnose(test, scenario, effect_names=None, options: DiagnoseOptions | None 
                   test_source=str(source) if source else _source_of(test),
                   test_channels={"not_read": dict(getattr(test, "unread", {})),
                                  "recoded": dict(getattr(test, "recoded", {}))},
-                  refined_near_margin=settled["candidates"])
+                  refined_near_margin=settled["candidates"], tie_searched=tie["candidates"])
     n_probe = 0
     d.warnings = warnings
     if d.best() is not None:
@@ -1067,7 +1145,7 @@ def diagnose(test, scenario, effect_names=None, options: DiagnoseOptions | None 
         d.warnings += d.holdout["notes"]
     d.timing = {"grid_s": t_grid, "fit_s": t_fit - t_grid, "total_s": time.perf_counter() - t_start,
                 "simulations": 1 + base_fit["nfev"] + len(jobs) + sum(f["nfev"] for f in fits) + n_pair_sims
-                + settled["simulations"]
+                + settled["simulations"] + tie["simulations"]
                 + (2 + opts.mc_samples if val is not None else 0) + n_probe}
     return d
 

@@ -187,6 +187,11 @@ def html_report(d, overlay_png=None):
                      "with them): "
                      + e("; ".join(f"{n} {b:.1f} -> {a:.1f}" for n, (b, a) in d.refined_near_margin.items()))
                      + ".</p>")
+    if d.tie_searched:
+        parts.append(f"<p>Near-tied (BICs within the margin of {d.options.bic_margin:g}), so each was searched "
+                     "wider before the decision (every parameter scanned over its fit range, then refined): "
+                     + e("; ".join(f"{n} {b:.1f} -> {a:.1f}" for n, (b, a) in d.tie_searched.items()))
+                     + ".</p>")
     pt = d.pair_test
     if pt:
         net = "-" if pt["net_removed_over_u_val"] is None else f"{pt['net_removed_over_u_val']:.3g}"

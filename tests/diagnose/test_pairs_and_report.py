@@ -65,6 +65,10 @@ def test_slack_and_damping_together_are_named_as_the_pair(pair_diagnosis):
     assert ("Refined further" in html) == bool(d.refined_near_margin)
     settled = replace(d, refined_near_margin={"coupler_damping": [-8.7, -12.1]})
     assert "coupler_damping -8.7 -&gt; -12.1" in html_report(settled)
+    assert js["tie_searched"] == d.tie_searched
+    assert ("Near-tied" in html) == bool(d.tie_searched)
+    tied = replace(d, tie_searched={"wall_friction": [-191.7, -191.7], "suspension_tuning": [-191.5, -668.0]})
+    assert "suspension_tuning -191.5 -&gt; -668.0" in html_report(tied)
 
 
 def test_cli_on_the_published_single_car_test_writes_a_consistent_report(tmp_path):
