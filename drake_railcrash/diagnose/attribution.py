@@ -74,8 +74,8 @@ Decisions near the margin: a refined candidate that meets every other criterion 
 margin of it (near_margin) is refined on from its fit, and the baseline's nuisance with it (_settle_margin), so that
 where a budget-limited fit stopped does not decide the verdict.
 
-Near ties: when the best candidate passes the margin and others lie within the margin of its BIC (near_tie), each
-of them is searched wider (_break_tie: every parameter scanned over its fit range, TIE_SCAN_LEVELS levels, one at a
+Near ties: when, of the candidates that meet every criterion but the BIC margin, the best passes the margin and
+others lie within the margin of its BIC (near_tie), each of them is searched wider (_break_tie: every parameter scanned over its fit range, TIE_SCAN_LEVELS levels, one at a
 time and twice round for two or more, then refined), so that a narrow valley between the coarse grid's levels (the
 suspension's) does not leave the ranking to where each fit stopped (`tie_searched`).
 
@@ -596,12 +596,14 @@ TIE_SCAN_PASSES = 2
 
 
 def near_tie(cands, args, opts):
-    """The refined candidates whose order a better optimum could reverse: the best by BIC when its Delta BIC
-    passes the margin (a verdict is at stake), with every other refined candidate (args: name -> (effects, fit,
-    grid size)) whose BIC lies within bic_margin of it; [] when there is no such other."""
-    if not cands or cands[0].criterion["delta_vs_baseline"] >= -opts.bic_margin:
+    """The candidates between which the verdict turns on the order a better optimum could reverse: of the refined
+    candidates (args: name -> (effects, fit, grid size)) that meet every criterion but the BIC margin (any of them
+    could be the verdict), the best by BIC when its Delta BIC passes the margin, with every other whose BIC lies
+    within bic_margin of it; [] when there is no such other."""
+    able = [c for c in cands if _meets_besides_bic(c, opts) and args[c.name][1]["nfev"] > 0]
+    if not able or able[0].criterion["delta_vs_baseline"] >= -opts.bic_margin:
         return []
-    tied = [c for c in cands if c.bic - cands[0].bic < opts.bic_margin and args[c.name][1]["nfev"] > 0]
+    tied = [c for c in able if c.bic - able[0].bic < opts.bic_margin]
     return tied if len(tied) >= 2 else []
 
 

@@ -4,7 +4,8 @@ the coarse grid's levels (a ringing whose frequency goes as the square root of a
 is fitted from its coarse grid as the diagnosis fits it, stops at 3 times the true stiffness and ties with another
 candidate that explains the ring's first 0.3 s (their Delta BICs within 1 of each other); the tie's coordinate scans
 and refinement bring it to the truth, with residuals at the noise. Candidates apart by more than the margin, or with
-no verdict at stake, are left as they are. The simulated channel is s sqrt(m) pulse(t) + mu bump(t) + ring(k, c)
+no verdict at stake, or that could not be the verdict (a candidate explaining less than min_shrinkage of the
+gap), are left as they are. The simulated channel is s sqrt(m) pulse(t) + mu bump(t) + ring(k, c)
 (s, m: the speed and mass scales; mu: the wall friction candidate's coefficient; k, c: the suspension candidate's
 stiffness and damping scales, ring = A exp(-zeta0 c w t) sin(w t), w = 2 pi f0 sqrt(k)); the test the same at
 s = m = 1, mu = 0, k = 0.49, c = 0.55 with white noise of known variance."""
@@ -85,7 +86,7 @@ def test_a_narrow_valley_missed_by_the_grid_is_found_when_the_candidates_tie():
     assert d[1] - d[0] < 1.0, d
     margin = (d[1] - d[0]) + 0.5 * (-d[1])
     assert d[1] - d[0] < margin < -d[0], d
-    opts = DiagnoseOptions(bic_margin=margin)
+    opts = DiagnoseOptions(bic_margin=margin, min_shrinkage=0.2)
     assert [c.name for c in near_tie(cands, args, opts)] == [c.name for c in cands]
     runs = target.runs
     new, args2, rec = _break_tie(sc, cands, args, target, opts, Executor(), S0, lambda m: None)
@@ -105,10 +106,15 @@ def test_a_narrow_valley_missed_by_the_grid_is_found_when_the_candidates_tie():
     assert abs(np.var(residual) / NOISE_VAR - 1) < 0.15
 
 
-def test_candidates_apart_by_more_than_the_margin_are_left_as_they_are():
+def test_candidates_apart_by_more_than_the_margin_or_not_eligible_are_left_as_they_are():
     sc, target, S0, cands, args = _setup(DiagnoseOptions())
     d = sorted(c.criterion["delta_vs_baseline"] for c in cands)
-    opts = DiagnoseOptions(bic_margin=0.5 * (d[1] - d[0]))
+    tied = DiagnoseOptions(bic_margin=(d[1] - d[0]) + 0.5 * (-d[1]), min_shrinkage=0.2)
+    assert len(near_tie(cands, args, tied)) == 2
+    friction = next(c for c in cands if c.name == "wall_friction")
+    assert 0.2 < friction.shrinkage_explained < 0.3
+    assert near_tie(cands, args, replace(tied, min_shrinkage=0.3)) == []
+    opts = DiagnoseOptions(bic_margin=0.5 * (d[1] - d[0]), min_shrinkage=0.2)
     assert near_tie(cands, args, opts) == []
     runs = target.runs
     same, args2, rec = _break_tie(sc, cands, args, target, opts, Executor(), S0, lambda m: None)
