@@ -75,9 +75,10 @@ margin of it (near_margin) is refined on from its fit, and the baseline's nuisan
 where a budget-limited fit stopped does not decide the verdict.
 
 Near ties: when, of the candidates that meet every criterion but the BIC margin, the best passes the margin and
-others lie within the margin of its BIC (near_tie), each of them is searched wider (_break_tie: every parameter scanned over its fit range, TIE_SCAN_LEVELS levels, one at a
-time and twice round for two or more, then refined), so that a narrow valley between the coarse grid's levels (the
-suspension's) does not leave the ranking to where each fit stopped (`tie_searched`).
+others lie within the margin of its BIC (near_tie), each of them is searched wider (_break_tie: every parameter
+scanned over its fit range, TIE_SCAN_LEVELS levels, one at a time and twice round for two or more, then refined),
+so that a narrow valley between the coarse grid's levels (the suspension's) does not leave the ranking to where
+each fit stopped (`tie_searched`).
 
 Nuisance at its bound: a fitted speed or mass scale within 5% of its bound is a warning (the nuisance absorbs a
 gap that may be model-form error); the candidates' grids and refinements then start from the stated conditions,
@@ -626,7 +627,7 @@ def _break_tie(scenario, cands, args, target, opts, ex, S0, say):
     tied = near_tie(cands, args, opts)
     if not tied:
         return cands, args, {"candidates": {}, "simulations": 0}
-    say(f"near tie ({', '.join(c.name for c in tied)} within {opts.bic_margin:g} of BIC): scanning each "
+    say(f"near tie ({', '.join(c.name for c in tied)}: BICs within {opts.bic_margin:g}): scanning each "
         f"parameter over {TIE_SCAN_LEVELS} levels")
     n_nz = len(nuisance_parameters(opts))
     n, starts, scanned = 0, [], []
