@@ -80,6 +80,12 @@ scanned over its fit range, TIE_SCAN_LEVELS levels, one at a time and twice roun
 so that a narrow valley between the coarse grid's levels (the suspension's) does not leave the ranking to where
 each fit stopped (`tie_searched`).
 
+Inside the input uncertainty: a candidate (or a pair's partner) whose every parameter scales an input that u_val's
+Monte Carlo draws (validation.INPUT_EFFECTS: the suspension's stiffness and damping, 1 sigma of the log
+suspension_sd) and is fitted within INPUT_TOLERANCE_SD (2) sigmas of the stated value is not accepted, with a
+warning: a calibration inside the tolerance the validation uncertainty already covers, not an unmodelled effect
+(`within_input_uncertainty` in diagnosis.json).
+
 Nuisance at its bound: a fitted speed or mass scale within 5% of its bound is a warning (the nuisance absorbs a
 gap that may be model-form error); the candidates' grids and refinements then start from the stated conditions,
 not from the baseline's bound. Stations: each accelerometer's simulated channel is taken at its station on the car
@@ -133,6 +139,7 @@ from drake_railcrash.units import FT
 from drake_railcrash.diagnose.signals import (FIT_CHANNELS, DiagnoseOptions, channel_band_hz, process_data,
                                               rigid_view, simulate_processed, valid_samples)
 from drake_railcrash.diagnose.stations import Mount, description_path, station_x, stations_of
+from drake_railcrash.diagnose.validation import INPUT_TOLERANCE_SD, within_input_uncertainty
 
 
 
@@ -447,6 +454,7 @@ class Candidate:
     intervals: dict | None = None
     fit_channels: list | None = None
     decision: dict | None = None
+    within_input: dict = field(default_factory=dict)
 
 
 def removed_over_u(target, S_from, S_to):
@@ -545,6 +553,7 @@ def _candidate(name, effs, fit, target, S0, bic0, gap0, opts, nfev_grid):
                      removed_over_uval=ratio, passes_uval=(ratio is None or ratio > 1.0),
                      shrinkage_explained=shr_x, explained_channels=chans_x,
                      confounded_by=driving_gap(target, S0, S),
+                     within_input=within_input_uncertainty(fit["changes"], target.scenario, opts),
                      warnings=nuisance_warnings(fit.get("nuisance") or {}, opts, name))
 
 
@@ -687,7 +696,8 @@ def _pair_projection(scenario, e1, e2, f, target, opts, codes):
 
 
 def _meets_besides_bic(c, opts):
-    return c.passes_noise and c.passes_uval and c.shrinkage_explained >= opts.min_shrinkage and not c.confounded_by
+    return (c.passes_noise and c.passes_uval and c.shrinkage_explained >= opts.min_shrinkage and not c.confounded_by
+            and not c.within_input)
 
 
 def _accept(c, opts):
@@ -774,6 +784,8 @@ class Diagnosis:
                                                              "passes": c.passes_noise},
                     "validation_test": {"removed_over_u_val": c.removed_over_uval, "passes": c.passes_uval},
                     "confounded_by_longitudinal_gap": c.confounded_by,
+                    "within_input_uncertainty": {"effects": c.within_input, "sigmas": INPUT_TOLERANCE_SD,
+                                                 "passes": not c.within_input},
                     "meets_criteria": meets(c, self.options), "accepted": self.accepted(c),
                     "fit_channels": c.fit_channels or "all", "decided_on": c.decision,
                     "intervals": c.intervals,
@@ -1090,7 +1102,7 @@ def diagnose(test, scenario, effect_names=None, options: DiagnoseOptions | None 
                        key=lambda c: c.bic)
         pairs = sorted((_candidate(f"{es[0].name}+{es[1].name}", es, f, target, S0, bic0, gap0, opts, ng)
                         for es, f, ng in pf), key=lambda c: c.bic)
-        pair = next((c for c in pairs if not c.confounded_by), pairs[0] if pairs else None)
+        pair = next((c for c in pairs if not c.confounded_by and not c.within_input), pairs[0] if pairs else None)
     accepted = [c for c in cands if _accept(c, opts)]
     verdict = accepted[0].name if accepted else "none"
     pair_test = None
@@ -1100,6 +1112,10 @@ def diagnose(test, scenario, effect_names=None, options: DiagnoseOptions | None 
             verdict = pair.name
     warnings = record_notes + nuisance_warnings(nz0, opts, "baseline")
     warnings += confounding_warnings(cands + ([pair] if pair is not None else []), opts, target)
+    single = accepted[0] if accepted else cands[0] if cands else None
+    held = [c for c in pairs if c.within_input and not c.confounded_by and (pair is None or c.bic < pair.bic)
+            and pair_beyond_single(target, S0, single, replace(c, within_input={}), opts)["passes"]]
+    warnings += input_uncertainty_warnings(cands + held, opts)
     d = Diagnosis(verdict=verdict, effects=cands, pair=pair, pairs=pairs,
                   baseline={"gap": gap0, "bic": bic0, "by_channel": target.gap_by_channel(S0), "nuisance": nz0,
                             "gap_at_stated_conditions": target.gap(S_nom), "S": S0,
@@ -1182,6 +1198,20 @@ def _module_check(d, scenario, target, opts, ex, counts, S0, bic0, gap0, say):
         counts = ex.map(iv.counts_task, [(nuisance_scenario(scenario, used.nuisance), used.changes, target, opts)])[0]
         n += 1
     return list(codes_x), counts, n
+
+
+def input_uncertainty_warnings(cands, opts):
+    """A candidate that would meet every criterion but changes only inputs within their stated uncertainty
+    (within_input_uncertainty): it is not accepted, and the warning says which and by how much."""
+    out = []
+    for c in cands:
+        if c.within_input and _accept(replace(c, within_input={}), opts):
+            what = "; ".join(f"{e}: " + ", ".join(f"{k} x{v:.3g}" for k, v in c.changes[e].items())
+                             + f" (1 sigma {100 * sd:g}% of the log)" for e, sd in c.within_input.items())
+            out.append(f"{c.name} would explain the gap, but not accepted: {what} lies within "
+                       f"{INPUT_TOLERANCE_SD:g} sigma of the stated input uncertainty that u_val's Monte Carlo draws, "
+                       "a calibration inside the tolerance rather than an unmodelled effect")
+    return out
 
 
 def confounding_warnings(cands, opts, target):

@@ -73,6 +73,30 @@ def input_samples(scenario, opts):
     return out
 
 
+INPUT_EFFECTS = {"suspension_tuning": "suspension_sd"}
+INPUT_TOLERANCE_SD = 2.0
+
+
+def within_input_uncertainty(changes, scenario, opts):
+    """The effects of `changes` ({effect: {parameter: value}}) that only restate an input's stated uncertainty:
+    every parameter a scale on an input the Monte Carlo draws (INPUT_EFFECTS: the candidate and the option holding
+    the 1 sigma of the log it draws, input_samples), fitted within INPUT_TOLERANCE_SD sigmas of the stated value.
+    Such a change is a calibration inside the tolerance u_val already covers, not an unmodelled effect (a suspension
+    0.9 or 1.1 times its estimate, thesis 3.2: "estimates"). {effect: sigma}; {} without the Monte Carlo's draws
+    of it (validation off, its sigma 0, no scenario, or a collision scenario, where input_samples does not draw the
+    suspension)."""
+    if not opts.validation or scenario is None or scenario.collision.enabled:
+        return {}
+    out = {}
+    for name, p in changes.items():
+        sd = float(getattr(opts, INPUT_EFFECTS.get(name, ""), 0.0) or 0.0)
+        values = list((p or {}).values())
+        if sd > 0 and values and all(v is not None and v > 0 and abs(math.log(v)) <= INPUT_TOLERANCE_SD * sd
+                                     for v in values):
+            out[name] = sd
+    return out
+
+
 def half_step(scenario):
     return scenario.with_overrides({"simulation.time_step_s": scenario.simulation.time_step_s / 2},
                                    "time-step convergence")
