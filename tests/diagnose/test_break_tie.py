@@ -16,16 +16,13 @@ import numpy as np
 
 from drake_railcrash.config.scenario import load_scenario
 from drake_railcrash.diagnose import effects as fx
-from drake_railcrash.diagnose.attribution import (Executor, Target, _break_tie, _candidate, _spacing, grid_task,
-                                                  near_tie, nuisance_parameters, nuisance_unit, refine_task)
-from drake_railcrash.diagnose.signals import DiagnoseOptions, ProcessedSignals
+from drake_railcrash.diagnose.attribution import (Executor, _break_tie, _candidate, _spacing, grid_task, near_tie,
+                                                  nuisance_parameters, nuisance_unit, refine_task)
+from drake_railcrash.diagnose.signals import DiagnoseOptions
+from tests.diagnose.test_settle_margin import PULSE, T, X, AnalyticTarget
 
-RATE = 1000.0
-X = "10VEHCCG0000ACX"
 K_TRUE, C_TRUE, NOISE_VAR = 0.49, 0.55, 4.0
 F0, ZETA0, AMP = 20.0, 0.01, 10.0
-T = np.arange(1001) / RATE
-PULSE = -80.0 * np.sin(np.pi * T / 0.15) * (T < 0.15)
 
 
 def ring(k, c):
@@ -36,22 +33,17 @@ def ring(k, c):
 BUMP = 1.5 * ring(K_TRUE, C_TRUE) * (T < 0.3)
 
 
-class AnalyticTarget(Target):
+class RingTarget(AnalyticTarget):
     def __init__(self, scenario, opts):
         rng = np.random.default_rng(5)
         y = PULSE + ring(K_TRUE, C_TRUE) + rng.normal(0.0, math.sqrt(NOISE_VAR), T.size)
-        super().__init__(processed=ProcessedSignals(T, {X: y}, {X: NOISE_VAR}, 0.0, detect=X), opts=opts)
-        self.scenario = scenario
-        self.speed, self.mass = scenario.consist.speed_mph, scenario.car.total_mass_lbm
-        self.runs = 0
+        super().__init__(scenario, opts, y, NOISE_VAR)
 
-    def simulate(self, scenario, changes, opts):
-        self.runs += 1
-        s, m = scenario.consist.speed_mph / self.speed, scenario.car.total_mass_lbm / self.mass
+    def extra(self, changes):
         mu = changes.get("wall_friction", {}).get("friction_coefficient", 0.0)
         su = changes.get("suspension_tuning", {})
         k, c = su.get("vertical_stiffness_scale", 1.0), su.get("vertical_damping_scale", 1.0)
-        return type("Sim", (), {"y": {X: s * math.sqrt(m) * PULSE + mu * BUMP + ring(k, c)}})()
+        return mu * BUMP + ring(k, c)
 
 
 def _fitted(name, sc, target, opts, nz0):
@@ -67,7 +59,7 @@ def _fitted(name, sc, target, opts, nz0):
 
 def _setup(opts):
     sc = load_scenario("single-car")
-    target = AnalyticTarget(sc, opts)
+    target = RingTarget(sc, opts)
     nz0 = {p.key: 1.0 for p in nuisance_parameters(opts)}
     S0 = target.energies(target.simulate(sc, {}, opts))
     args = {n: _fitted(n, sc, target, opts, nz0) for n in ("suspension_tuning", "wall_friction")}

@@ -25,19 +25,25 @@ BUMP = 10.0 * np.sin(2 * np.pi * 20.0 * T)
 
 
 class AnalyticTarget(Target):
-    def __init__(self, scenario, opts):
-        rng = np.random.default_rng(3)
-        y = PULSE + MU_TRUE * BUMP + rng.normal(0.0, math.sqrt(NOISE_VAR), T.size)
-        super().__init__(processed=ProcessedSignals(T, {X: y}, {X: NOISE_VAR}, 0.0, detect=X), opts=opts)
+    """The test y (default: the pulse and MU_TRUE bumps with white noise of variance noise_var) on channel X; a
+    simulation is s sqrt(m) pulse(t) + extra(changes)."""
+
+    def __init__(self, scenario, opts, y=None, noise_var=NOISE_VAR):
+        if y is None:
+            rng = np.random.default_rng(3)
+            y = PULSE + MU_TRUE * BUMP + rng.normal(0.0, math.sqrt(noise_var), T.size)
+        super().__init__(processed=ProcessedSignals(T, {X: y}, {X: noise_var}, 0.0, detect=X), opts=opts)
         self.scenario = scenario
         self.speed, self.mass = scenario.consist.speed_mph, scenario.car.total_mass_lbm
         self.runs = 0
 
+    def extra(self, changes):
+        return changes.get("wall_friction", {}).get("friction_coefficient", 0.0) * BUMP
+
     def simulate(self, scenario, changes, opts):
         self.runs += 1
         s, m = scenario.consist.speed_mph / self.speed, scenario.car.total_mass_lbm / self.mass
-        mu = changes.get("wall_friction", {}).get("friction_coefficient", 0.0)
-        return type("Sim", (), {"y": {X: s * math.sqrt(m) * PULSE + mu * BUMP}})()
+        return type("Sim", (), {"y": {X: s * math.sqrt(m) * PULSE + self.extra(changes)}})()
 
 
 def _setup(opts):
