@@ -17,11 +17,7 @@ import numpy as np
 from drake_railcrash.cli.diagnose import budget_options
 from drake_railcrash.diagnose import DiagnoseOptions
 from drake_railcrash.diagnose import effects as fx
-from drake_railcrash.diagnose.attribution import make_target
-from drake_railcrash.diagnose.stations import read_description
-from drake_railcrash.io.isomme import read_test
-from drake_railcrash.synthetic import independent as ind
-from drake_railcrash.synthetic.independent_benchmark import _generated, stated_scenario
+from drake_railcrash.synthetic.independent_benchmark import case_target
 
 
 def main(argv=None):
@@ -34,10 +30,7 @@ def main(argv=None):
     a = ap.parse_args(argv)
     out = Path(a.out)
     opts = budget_options(DiagnoseOptions(eval_s=0.25, cache_dir=str(out / "cache"), report=False), "reduced")
-    cases = {c["id"]: c for c in ind.benchmark_cases(3)}
-    g = _generated(out, cases[a.case])
-    sc = stated_scenario(g["scenario"], g["description"])
-    T = make_target(read_test(g["test"]), sc, opts, read_description(g["description"]))
+    g, sc, T = case_target(out, a.case, opts)
     print(a.case, g["answer"]["effect"], g["answer"].get("parameters"))
     sims = {"stated": T.simulate(sc, {}, opts)}
     for v in a.values:

@@ -63,17 +63,10 @@ def _case(out, case):
     """(stated scenario, target, options, answer) of a benchmark case in folder `out`."""
     if (out / "answers").is_dir():
         from drake_railcrash.cli.diagnose import budget_options
-        from drake_railcrash.diagnose.stations import read_description
-        from drake_railcrash.synthetic import independent as ind
-        from drake_railcrash.synthetic.independent_benchmark import _generated, stated_scenario
-        cases = {c["id"]: c for c in ind.benchmark_cases(3)}
-        if case not in cases:
-            raise InputError(str(out), "case", f"{case}: not a case of the independent benchmark")
+        from drake_railcrash.synthetic.independent_benchmark import case_target
         opts = budget_options(DiagnoseOptions(cache_dir=str(out / "cache")), "reduced")
-        g = _generated(out, cases[case])
-        sc = stated_scenario(g["scenario"], g["description"])
-        return sc, A.make_target(read_test(g["test"]), sc, opts, read_description(g["description"])), opts, \
-            g["answer"]
+        g, sc, target = case_target(out, case, opts)
+        return sc, target, opts, g["answer"]
     answer_path = out / "tests" / f"{case}.answer.json"
     if not answer_path.is_file():
         raise InputError(str(answer_path), "case", "no such benchmark case")

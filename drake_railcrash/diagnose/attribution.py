@@ -557,6 +557,12 @@ def _candidate(name, effs, fit, target, S0, bic0, gap0, opts, nfev_grid):
                      warnings=nuisance_warnings(fit.get("nuisance") or {}, opts, name))
 
 
+def _ranked(args, target, S0, bic0, gap0, opts):
+    """The single-effect candidates of args (name -> (effects, fit, grid size)), best BIC first."""
+    return sorted((_candidate(n, *a[:2], target, S0, bic0, gap0, opts, a[2]) for n, a in args.items()),
+                  key=lambda c: c.bic)
+
+
 def near_margin(c, opts):
     """Whether candidate c's verdict turns on its BIC alone, and within half the margin of it: it meets every
     other criterion of _accept, and its Delta BIC lies within bic_margin / 2 of -bic_margin."""
@@ -594,8 +600,7 @@ def _settle_margin(scenario, cands, args, target, opts, ex, S0, nz0, say):
         if target.neg2loglik(f["S"], fc) < target.neg2loglik(old["S"], fc):
             args[c.name] = (effs, {**f, "nfev": old["nfev"] + f["nfev"]}, ng)
     bic0, gap0 = target.bic(S0, n_nz), target.gap(S0)
-    cands = sorted((_candidate(name, *a[:2], target, S0, bic0, gap0, opts, a[2]) for name, a in args.items()),
-                   key=lambda c: c.bic)
+    cands = _ranked(args, target, S0, bic0, gap0, opts)
     after = {c.name: c.criterion["delta_vs_baseline"] for c in cands}
     return cands, args, S0, nz0, {"candidates": {c.name: [c.criterion["delta_vs_baseline"], after[c.name]]
                                                  for c in near}, "simulations": n}
@@ -617,12 +622,6 @@ def near_tie(cands, args, opts):
     return tied if len(tied) >= 2 else []
 
 
-def _scan_task(scenario, name, unit, target, opts, codes):
-    """One point of a tie's coordinate scan (a Dask task): (unit coordinates, -2 ln L on codes, energies)."""
-    u, S = grid_task(scenario, name, unit, target, opts)
-    return u, target.neg2loglik(S, codes), S
-
-
 def _break_tie(scenario, cands, args, target, opts, ex, S0, say):
     """A wider search where the verdict turns on which of near-tied candidates (near_tie) the optimiser placed
     better. A bounded refinement stays within one grid spacing of its start, and a likelihood with narrow valleys
@@ -639,7 +638,7 @@ def _break_tie(scenario, cands, args, target, opts, ex, S0, say):
     say(f"near tie ({', '.join(c.name for c in tied)}: BICs within {opts.bic_margin:g}): scanning each "
         f"parameter over {TIE_SCAN_LEVELS} levels")
     n_nz = len(nuisance_parameters(opts))
-    n, starts, scanned = 0, [], []
+    starts, scanned = [], []
     for c in tied:
         effs, f, _ = args[c.name]
         (e,) = effs
@@ -648,16 +647,18 @@ def _break_tie(scenario, cands, args, target, opts, ex, S0, say):
         u = list(f["unit"][:k])
         sc = nuisance_scenario(scenario, f["nuisance"])
         best_l, best_S = target.neg2loglik(f["S"], fc), f["S"]
-        for j in list(range(k)) * (TIE_SCAN_PASSES if k > 1 else 1):
+        coords = list(range(k)) * (TIE_SCAN_PASSES if k > 1 else 1)
+        for j in coords:
             pts = [tuple(u[:j] + [float(v)] + u[j + 1:]) for v in np.linspace(0.0, 1.0, TIE_SCAN_LEVELS)]
-            for w, ll, S in ex.map(_scan_task, [(sc, e.name, w, target, opts, fc) for w in pts]):
+            for w, S in ex.map(grid_task, [(sc, e.name, w, target, opts) for w in pts]):
+                ll = target.neg2loglik(S, fc)
                 if ll < best_l:
                     best_l, best_S, u = ll, S, list(w)
-            n += len(pts)
-        scanned.append(k * TIE_SCAN_LEVELS * (TIE_SCAN_PASSES if k > 1 else 1))
+        scanned.append(len(coords) * TIE_SCAN_LEVELS)
         starts.append((scenario, [e.name], u + list(f["unit"][k:]), target, opts, best_S,
                        np.concatenate([_spacing(e), np.ones(n_nz)])))
     done = ex.map(refine_task, starts)
+    n = sum(scanned)
     for c, g, m in zip(tied, done, scanned):
         effs, old, ng = args[c.name]
         n += g["nfev"]
@@ -667,8 +668,7 @@ def _break_tie(scenario, cands, args, target, opts, ex, S0, say):
         args[c.name] = (effs, kept, ng + m)
     bic0, gap0 = target.bic(S0, n_nz), target.gap(S0)
     before = {c.name: c.criterion["delta_vs_baseline"] for c in tied}
-    cands = sorted((_candidate(name, *a[:2], target, S0, bic0, gap0, opts, a[2]) for name, a in args.items()),
-                   key=lambda c: c.bic)
+    cands = _ranked(args, target, S0, bic0, gap0, opts)
     after = {c.name: c.criterion["delta_vs_baseline"] for c in cands}
     return cands, args, {"candidates": {k: [v, after[k]] for k, v in before.items()}, "simulations": n}
 
@@ -1076,8 +1076,7 @@ def diagnose(test, scenario, effect_names=None, options: DiagnoseOptions | None 
                          "nfev": 0, "jac": np.full((1, k + n_nz), np.nan).tolist(), "cost": float("nan"),
                          "n_resid": 1, "nuisance": nuisance_values(opts, u_nz0)})
     args = {e.name: ([e], f, n_grid[e.name]) for e, f in zip(effs, fits)}
-    cands = sorted((_candidate(n, *a[:2], target, S0, bic0, gap0, opts, a[2]) for n, a in args.items()),
-                   key=lambda c: c.bic)
+    cands = _ranked(args, target, S0, bic0, gap0, opts)
     cands, args, S0, nz0, settled = _settle_margin(scenario, cands, args, target, opts, ex, S0, nz0, say)
     cands, args, tie = _break_tie(scenario, cands, args, target, opts, ex, S0, say)
     bic0, gap0 = target.bic(S0, n_nz), target.gap(S0)
@@ -1098,8 +1097,7 @@ def diagnose(test, scenario, effect_names=None, options: DiagnoseOptions | None 
                 if single is not None and target.neg2loglik(single["S"], fc) < \
                         target.neg2loglik(args[a.name][1]["S"], fc):
                     args[a.name] = ([a], single, args[a.name][2] + ng + f["nfev"])
-        cands = sorted((_candidate(n, *a[:2], target, S0, bic0, gap0, opts, a[2]) for n, a in args.items()),
-                       key=lambda c: c.bic)
+        cands = _ranked(args, target, S0, bic0, gap0, opts)
         pairs = sorted((_candidate(f"{es[0].name}+{es[1].name}", es, f, target, S0, bic0, gap0, opts, ng)
                         for es, f, ng in pf), key=lambda c: c.bic)
         pair = next((c for c in pairs if not c.confounded_by and not c.within_input), pairs[0] if pairs else None)

@@ -89,7 +89,8 @@ def within_input_uncertainty(changes, scenario, opts):
         return {}
     out = {}
     for name, p in changes.items():
-        sd = float(getattr(opts, INPUT_EFFECTS.get(name, ""), 0.0) or 0.0)
+        key = INPUT_EFFECTS.get(name)
+        sd = float(getattr(opts, key) or 0.0) if key else 0.0
         values = list((p or {}).values())
         if sd > 0 and values and all(v is not None and v > 0 and abs(math.log(v)) <= INPUT_TOLERANCE_SD * sd
                                      for v in values):

@@ -56,6 +56,22 @@ def _generated(out, case):
             "holdout_description": str(out / "tests" / f"{case['id']}-holdout.toml")}
 
 
+def case_target(out, case_id, opts, seeds=3):
+    """A generated case of the benchmark folder `out` as the diagnoser reads it: (the generated record, its stated
+    scenario, the diagnoser's target on the test at its description's stations). InputError for an id that is not
+    a case of the benchmark or not generated in `out`."""
+    from drake_railcrash.diagnose.attribution import make_target
+    from drake_railcrash.diagnose.stations import read_description
+    from drake_railcrash.io.isomme import read_test
+    cases = {c["id"]: c for c in ind.benchmark_cases(seeds)}
+    if case_id not in cases:
+        raise InputError(str(out), "case", f"{case_id}: not a case of the independent benchmark")
+    g = _generated(Path(out), cases[case_id])
+    if g is None:
+        raise InputError(str(out), case_id, "not generated in this folder")
+    sc = stated_scenario(g["scenario"], g["description"])
+    return g, sc, make_target(read_test(g["test"]), sc, opts, read_description(g["description"]))
+
 def _generate_task(case, out_dir):
     return ind.generate_case(case, out_dir)
 
