@@ -169,3 +169,33 @@ def test_strain_rate_factor(curves, p):
     assert below == pytest.approx(above, rel=1e-8)
     if p == 1.0:
         assert law._spring_forces(2.0 * FT, 2.0 * FT, 0.5 * FT)[0] == pytest.approx(static[0] * (1 + c * 0.05))
+
+
+def test_strain_rate_on_reloading_is_continuous_at_the_curve(curves):
+    """While reloading below the running maximum the factor multiplies the elastic line's force, so the force is
+    continuous where the line rejoins the loading curve at x_max (a factor on the curve alone would step there by
+    (g - 1) f(x_max)); at rest the elastic line is the static one."""
+    from pydrake.multibody.parsing import Parser
+    from pydrake.multibody.plant import MultibodyPlant
+    from drake_railcrash.config.parameters import CrushParams, StrainRate
+    from drake_railcrash.model.cars import sdf_file
+    from drake_railcrash.model.forces.crush import CrushSprings
+    plant = MultibodyPlant(1e-4)
+    with sdf_file("impacting_car") as path:
+        inst = Parser(plant, "car1").AddModels(str(path))[0]
+    plant.Finalize()
+    cs = [curves["draft_sill"], curves["side_sill"], curves["side_sill"], curves["roof_sill"], curves["roof_sill"]]
+    c, ref, rate = 0.3, 10.0 * FT, 20.0 * FT
+    law = CrushSprings(plant, inst, CrushParams(curves=tuple(cs), rate=StrainRate(c, ref, 1.0), bolster_crush=12 * FT),
+                       1e-4)
+    g = 1.0 + c * rate / ref
+    xmax = 3.0 * FT
+    for x in (xmax - 1e-4 * FT, xmax - 1e-3 * FT):
+        reload = np.array(law._spring_forces(x, xmax, rate))
+        elastic = np.array([cv.load(xmax) - cv.k_elastic * (xmax - x) for cv in cs]).clip(min=0.0)
+        np.testing.assert_allclose(reload, g * elastic, rtol=1e-9)
+        np.testing.assert_allclose(law._spring_forces(x, xmax, 0.0), elastic, rtol=1e-9)
+    at_curve = sum(law._spring_forces(xmax, xmax, rate))
+    just_below = sum(law._spring_forces(xmax - 1e-9 * FT, xmax, rate))
+    assert just_below == pytest.approx(at_curve, rel=1e-6)
+    assert at_curve == pytest.approx(g * sum(cv.load(xmax) for cv in cs), rel=1e-9)

@@ -34,9 +34,12 @@ class CrushSprings(ForceLaw):
     max_crush_m. Discrete state: the running maximum crush (m), updated every `period` s (the plant step; per step
     for a continuous plant); the force uses max(stored, current), so it is continuous within a step.
     Crush = -s for the end plate's prismatic coordinate s (x forward): positive when the plate moves into the body.
-    Optional strain-rate factor (1 + c (rate / rate_ref)^p) on the loading force (params.rate); below a tenth of
-    rate_ref it is linear in the rate (for p < 1 the power law's slope is infinite at rest, which would make the
-    force jump as the crush stops; p = 1 is unchanged), as rate laws of the Cowper-Symonds type are used.
+    Optional strain-rate factor (1 + c (rate / rate_ref)^p) on every spring's force while the crush rate is
+    positive (params.rate): on the loading curve, and on the elastic line while the plate reloads below the running
+    maximum, so the force is continuous where the reloading line rejoins the curve (a factor on the curve alone
+    would step there by (g - 1) f(x_max)). Below a tenth of rate_ref it is linear in the rate (for p < 1 the power
+    law's slope is infinite at rest, which would make the force jump as the crush stops; p = 1 is unchanged), as
+    rate laws of the Cowper-Symonds type are used.
     Optional damping (N s/m) on the end plate's motion while the springs are on their elastic lines (below the running
     maximum crush), never while crushing: held by the draft sill's tension floor, the end plate rings on the draft
     sill's 2.6e7 lb/ft elastic line (97 Hz with the 2,252 lb plate) after the car leaves the wall, undamped in the
