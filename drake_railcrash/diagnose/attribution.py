@@ -851,8 +851,9 @@ def record_interval(tests, opts):
         raise InputError(source, code, f"record ends {end:.4g} s after time zero; a diagnosis needs at least "
                          f"{MIN_EVAL_S:g} s of it")
     eval_s = math.floor(end * 100 + 1e-6) / 100
-    return replace(opts, eval_s=eval_s), [f"{code} of {source} ends {end:.4g} s after time zero: the interval of "
-                                          f"evaluation is {eval_s:g} s, not {opts.eval_s:g} s"]
+    shown = math.floor(end * 1e4 + 1e-6) / 1e4
+    return replace(opts, eval_s=eval_s), [f"{code} of {source} ends {shown:.4f} s after time zero: the interval "
+                                          f"of evaluation is {eval_s:g} s (whole 10 ms), not {opts.eval_s:g} s"]
 
 
 def make_target(test, scenario, opts, stations=None):

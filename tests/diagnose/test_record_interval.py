@@ -2,6 +2,8 @@
 cut to the record, with a note; a record too short to diagnose is refused naming the file and channel.
 
 Independent expectation: time zero of a step put in by hand (the first sample above 0.5 g) and the record's end."""
+import re
+
 import numpy as np
 import pytest
 
@@ -33,7 +35,12 @@ def test_a_short_record_cuts_the_interval_to_its_shortest_channel():
     opts, notes = record_interval([_test(1.0, "long"), _test(0.5, "short")], DiagnoseOptions(eval_s=0.3))
     # the vertical channel of "short" ends 0.25 s after impact (less the sample at the step)
     assert opts.eval_s == pytest.approx(0.24)
-    assert len(notes) == 1 and "10VEHCCG0000ACZ0 of <short>" in notes[0] and "0.24 s, not 0.3 s" in notes[0]
+    assert len(notes) == 1 and "10VEHCCG0000ACZ0 of <short>" in notes[0]
+    assert "0.24 s (whole 10 ms), not 0.3 s" in notes[0]
+    # the end as stated is never rounded up past the record's (0.2499 s here, not "0.25 s")
+    true_end = (int(round((T_IMPACT + 0.25) / DT)) - 1) * DT - T_IMPACT
+    stated = float(re.search(r"ends ([0-9.]+) s after", notes[0]).group(1))
+    assert true_end - 1e-4 < stated <= true_end + 1e-12
 
 
 def test_a_record_too_short_to_diagnose_is_refused():
