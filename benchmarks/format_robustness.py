@@ -19,10 +19,15 @@ the benchmark's settings (`--budget reduced`):
   polyphase filter (scipy.signal.resample_poly), each accelerometer's calibration off by +/-2% (alternately, in
   code order), the second car's recorder triggered 1 ms late and the film 2 ms late against car 1's recorder
   (their records' times read 1 and 2 ms early: a channel's "Time of first sample" minus the offset);
-  `--acquisition-parts resample gain lag` (the default: all three) applies some of them only.
+  `--acquisition-parts resample gain lag` (the default: all three) applies some of them only;
+- instrumentation: another laboratory's instrumentation and records: the test description states the speed and
+  masses but no mounting (no [stations], [mounts] or [targets]: each accelerometer's station from its channel
+  code, at the CG's height, diagnose.stations), the records end 0.25 s after time zero (a shorter recorder memory
+  than the 0.3 s the diagnosis evaluates, attribution.record_interval), and no photometric displacements (film not
+  delivered); `--instrumentation-parts description short accelerometers` (the default: all three) applies some.
 
     python benchmarks/format_robustness.py OUT [--cases ind-001 ind-003 ...] [--seeds 3] [--variants ...]
-        [--acquisition-parts resample gain lag]
+        [--acquisition-parts resample gain lag] [--instrumentation-parts description short accelerometers]
 
 Writes OUT/format_robustness.json and OUT/format_robustness.md (each variant's verdict, primary parameter error
 and held-out shrinkage per case; OUT/format_robustness.partial.json as it goes: re-running resumes).
@@ -56,7 +61,8 @@ from drake_railcrash.synthetic.independent_benchmark import _generated, diagnose
 
 CASES = ("ind-001", "ind-003", "ind-018", "ind-019", "ind-025", "ind-027", "ind-029", "ind-030", "ind-044",
          "ind-046")
-VARIANTS = ("as_written", "lab_format", "from_contact", "film_origin", "sensor_defects", "acquisition")
+VARIANTS = ("as_written", "lab_format", "from_contact", "film_origin", "sensor_defects", "acquisition",
+            "instrumentation")
 SATURATION_FRACTION = 0.5
 SIGNAL_LOST_S = 0.08
 FILM_ORIGIN_M = {"DSY": 0.020, "DSZ": -0.030}
@@ -64,6 +70,9 @@ ACQUISITION_RATE_HZ = 5000
 GAIN_ERROR = 0.02
 TRIGGER_LAG_S = {"car2": 1e-3, "film": 2e-3}
 ACQUISITION_PARTS = ("resample", "gain", "lag")
+INSTRUMENTATION_PARTS = ("description", "short", "accelerometers")
+RECORD_AFTER_ZERO_S = 0.25
+STATED_KEYS = ("name", "scenario", "stated_speed_mph", "stated_masses_lbm")
 EXTRA = {"11HEAD0000H3ACXA": "g", "10VEHCCG0000AVY0": "rad/s", "10VEHCCG0000STX0": "m/m"}
 
 
@@ -222,24 +231,71 @@ def acquisition(src, dst, parts=ACQUISITION_PARTS):
     return dst
 
 
+def instrumentation(src, dst, parts=INSTRUMENTATION_PARTS):
+    """The copy of src at dst as another laboratory instruments and records it (module docstring), with `parts` of
+    it; the test description's stated conditions without its mounting written beside it ("description")."""
+    import tomllib
+    data = read_test(src)
+    t0 = impact_time(pick_channel(data.channels, detection_base(data.channels, data.source))).t0
+    chn, listed = _copy(src, dst)
+    text = chn.read_text().replace(src.name, dst.name)
+    keep = [(n, c) for n, c in listed if "accelerometers" not in parts or c[12:14] != "DS"]
+    for number, code in listed:
+        f = dst / "Channel" / f"{dst.name}.{number}"
+        if (number, code) not in keep:
+            f.unlink()
+            continue
+        if "short" in parts:
+            head, values = _split(f)
+            first = float(_get(head, "Time of first sample"))
+            dt = float(_get(head, "Sampling interval"))
+            values = values[:int(np.floor((t0 + RECORD_AFTER_ZERO_S - first) / dt)) + 1]
+            _write_channel(f, _set(head, "Number of samples", len(values)), values)
+    if len(keep) < len(listed):
+        lines = [ln for ln in text.splitlines() if not ln.startswith("Name of channel")]
+        lines = [f"Number of channels          :{len(keep)}" if ln.startswith("Number of channels") else ln
+                 for ln in lines]
+        for k, (number, code) in enumerate(keep, 1):
+            f = dst / "Channel" / f"{dst.name}.{number}"
+            f.rename(f.with_name(f"{dst.name}.{k:03d}"))
+            name = next(ln for ln in text.splitlines() if ln.startswith(f"Name of channel {number}"))
+            lines.append(f"Name of channel {k:03d}         :{name.split(':', 1)[1]}")
+        text = "\n".join(lines)
+    chn.write_text(text if text.endswith("\n") else text + "\n")
+    description = src.parent / f"{src.name}.toml"
+    doc = tomllib.loads(description.read_text(encoding="utf-8"))
+    if "description" in parts:
+        stated = [f"{k} = {doc[k]!r}".replace("'", '"') for k in STATED_KEYS if k in doc]
+        write_text(dst.parent / f"{dst.name}.toml", "\n".join(stated) + "\n")
+    else:
+        shutil.copyfile(description, dst.parent / f"{dst.name}.toml")
+    return dst
+
+
 WRITERS = {"lab_format": lab_format, "from_contact": from_contact, "film_origin": film_origin,
-           "sensor_defects": sensor_defects, "acquisition": acquisition}
+           "sensor_defects": sensor_defects, "acquisition": acquisition, "instrumentation": instrumentation}
+PARTS = {"acquisition": ACQUISITION_PARTS, "instrumentation": INSTRUMENTATION_PARTS}
 
 
-def _variant(g, name, root, parts=ACQUISITION_PARTS):
+def _variant(g, name, root, parts=None):
+    """The generated record g with its test and held-out test replaced by variant `name`'s copies (written under
+    root unless there); `parts` {variant: the parts to apply} for a variant that has parts."""
     if name == "as_written":
         return g
     make = WRITERS[name]
-    folder = name if name != "acquisition" or tuple(parts) == ACQUISITION_PARTS else f"{name}-{'-'.join(parts)}"
+    chosen = tuple((parts or {}).get(name, PARTS.get(name, ())))
+    folder = name if chosen == PARTS.get(name, ()) else f"{name}-{'-'.join(chosen)}"
     out = dict(g)
-    for key in ("test", "holdout"):
+    for key, desc in (("test", "description"), ("holdout", "holdout_description")):
         src = Path(g[key])
         dst = root / folder / f"{src.name}-{name.replace('_', '')}"
-        if not dst.is_dir() and name == "acquisition":
-            make(src, dst, parts)
+        if not dst.is_dir() and name in PARTS:
+            make(src, dst, chosen)
         elif not dst.is_dir():
             make(src, dst)
         out[key] = str(dst)
+        if name == "instrumentation":
+            out[desc] = str(dst.parent / f"{dst.name}.toml")
     return out
 
 
@@ -268,8 +324,10 @@ def format_markdown(result):
                      f"(commit {m['commit'] or 'not recorded'})")
     if result.get("commit"):
         lines.append(f"- run at commit {result['commit']}")
-    if result.get("acquisition_parts") and tuple(result["acquisition_parts"]) != ACQUISITION_PARTS:
-        lines.append(f"- acquisition variant: {', '.join(result['acquisition_parts'])} only")
+    for name, default in PARTS.items():
+        chosen = result.get(f"{name}_parts")
+        if chosen and tuple(chosen) != default:
+            lines.append(f"- {name} variant: {', '.join(chosen)} only")
     kept = [f"{v} {s[v]['same_verdict']} of {s['cases']}" for v in variants
             if v != "as_written" and s[v]["same_verdict"] is not None]
     if kept:
@@ -333,9 +391,13 @@ def main(argv=None):
                    help="the variants to diagnose (default all; e.g. one variant under an earlier commit's code)")
     p.add_argument("--acquisition-parts", nargs="+", choices=ACQUISITION_PARTS, default=list(ACQUISITION_PARTS),
                    help="the parts of the acquisition variant to apply (default all)")
+    p.add_argument("--instrumentation-parts", nargs="+", choices=INSTRUMENTATION_PARTS,
+                   default=list(INSTRUMENTATION_PARTS),
+                   help="the parts of the instrumentation variant to apply (default all)")
     a = p.parse_args(argv)
     variants = [v for v in VARIANTS if v in a.variants]
-    parts = tuple(x for x in ACQUISITION_PARTS if x in a.acquisition_parts)
+    parts = {"acquisition": tuple(x for x in ACQUISITION_PARTS if x in a.acquisition_parts),
+             "instrumentation": tuple(x for x in INSTRUMENTATION_PARTS if x in a.instrumentation_parts)}
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     if a.merge:
@@ -360,7 +422,7 @@ def main(argv=None):
                       f"{'ok ' if row[v]['correct'] else 'BAD'} ({row[v]['seconds']:.0f} s)", flush=True)
             rows.append(row)
             write_text(partial, json.dumps(finite({"rows": rows}), indent=1))
-    extra = {"acquisition_parts": list(parts)} if "acquisition" in variants else {}
+    extra = {f"{name}_parts": list(parts[name]) for name in PARTS if name in variants}
     _write(out, _result(a.cases, a.seeds, variants, rows, commit=_commit(), **extra))
 
 
