@@ -63,6 +63,7 @@ class Cluster:
     local: object = None          # our LocalCluster, or None
     scratch: Path | None = None   # its scratch space (removed on close)
     owned: bool = True            # whether close() closes the client
+    made: tuple = ()              # the scratch space's parents that did not exist before it (deepest first)
 
     def close(self):
         if self.owned:
@@ -71,6 +72,11 @@ class Cluster:
             self.local.close()
         if self.scratch is not None:
             shutil.rmtree(self.scratch, ignore_errors=True)
+        for d in self.made:
+            try:
+                d.rmdir()
+            except OSError:
+                break
 
     def __enter__(self):
         return self
@@ -84,7 +90,9 @@ def start_cluster(scheduler=None, workers=2, scratch=None, allowed_failures=None
     (scheduler, nannies and workers keep their scratch space in `scratch`; without `dashboard`, an address such as
     "127.0.0.1:8787" that needs bokeh, the scheduler's HTTP server takes a random loopback port instead of 8787);
     an address or a distributed.Client uses that cluster as it is (then `workers`, if given, is the number of
-    workers to wait for). allowed_failures: worker deaths a task may cause before it fails (own cluster only)."""
+    workers to wait for). allowed_failures: worker deaths a task may cause before it fails (own cluster only).
+    Closing our own cluster removes its scratch space, and the folders made for it if nothing else was written
+    there (a command's --out that failed before writing anything is not left behind empty)."""
     import dask
     from distributed import Client, LocalCluster
 
@@ -96,6 +104,7 @@ def start_cluster(scheduler=None, workers=2, scratch=None, allowed_failures=None
             client.wait_for_workers(workers)
         return Cluster(client)
     scratch = Path(scratch) if scratch is not None else None
+    made = tuple(d for d in (scratch.parents if scratch is not None else ()) if not d.exists())
     config = {"temporary-directory": str(scratch)} if scratch is not None else {}
     if allowed_failures is not None:
         config["distributed.scheduler.allowed-failures"] = int(allowed_failures)
@@ -108,4 +117,4 @@ def start_cluster(scheduler=None, workers=2, scratch=None, allowed_failures=None
     client = Client(local)
     client.register_plugin(IgnoreSigint())
     client.register_plugin(QuietHeartbeatAtClose())
-    return Cluster(client, local, scratch)
+    return Cluster(client, local, scratch, made=made)

@@ -55,6 +55,21 @@ def test_local_cluster_is_loopback_only_and_closes_clean(tmp_path):
     assert not alive
 
 
+def test_closing_removes_the_folders_made_for_the_scratch_space_when_nothing_else_is_in_them(tmp_path):
+    """A command's --out folder that holds only the cluster's scratch space (the command failed before writing) is
+    not left behind empty; a folder something else was written to, and any folder that existed before, stay."""
+    scratch = tmp_path / "out" / "sub" / ".dask"
+    with start_cluster(None, 1, scratch):
+        assert scratch.is_dir()
+    assert not (tmp_path / "out").exists() and tmp_path.is_dir()
+
+    scratch = tmp_path / "out2" / "sub" / ".dask"
+    with start_cluster(None, 1, scratch):
+        (tmp_path / "out2" / "result.json").write_text("{}")
+    assert not (tmp_path / "out2" / "sub").exists()
+    assert (tmp_path / "out2" / "result.json").is_file()
+
+
 def test_heartbeat_failure_is_dropped_only_once_the_worker_closes():
     """distributed logs a heartbeat traceback when a heartbeat in flight meets the closing worker's connection pool
     (dask/distributed#7192); the workers' filter drops that record while the worker closes and keeps it, and every

@@ -226,3 +226,24 @@ def test_a_flexible_bodys_stations_move_between_its_segments_by_the_shape_functi
         assert np.max(np.abs(node[:, 0] - front[:, 0] - qdd)) < 0.05 * np.max(np.abs(qdd))
     between = station_acceleration(res, 1, 0.75 * x_mid + 0.25 * x_rear)
     assert np.max(np.abs(between - (0.75 * mid + 0.25 * rear))) < 1e-6 * np.max(np.abs(front))
+
+
+def test_a_station_neither_the_code_nor_a_description_gives_stops_the_cli_naming_it_and_writing_nothing(tmp_path,
+                                                                                                        capsys):
+    """`railcrash diagnose` on a test whose vertical accelerometer has fine location 1 '00' and no description:
+    exit 2, one error naming the test and the channel, and no --out folder left behind (not even empty)."""
+    from drake_railcrash.cli import main
+    from drake_railcrash.io.channels import Channel
+    from drake_railcrash.io.isomme import write_isomme
+    dt = 1e-4
+    t = -0.05 + np.arange(int(round(0.45 / dt)) + 1) * dt
+    pulse = np.where(t >= 0.0, -10.0 * u.G0 * np.sin(np.pi * np.clip(t, 0.0, 0.1) / 0.1), 0.0)
+    test = write_isomme(tmp_path, "t", [Channel("10VEHCCG0000ACX0", "car 1 x", "m/s^2", t[0], dt, pulse),
+                                        Channel("10VEHC000000ACZ0", "car 1 z", "m/s^2", t[0], dt, 0.0 * t)],
+                        {"impact_speed": 35.1 * u.MPH})
+    out = tmp_path / "out"
+    assert main(["diagnose", str(test), "--scenario", "single-car", "--workers", "1", "--out", str(out)]) == 2
+    errors = [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith("railcrash: error: ")]
+    assert len(errors) == 1
+    assert errors[0].startswith(f"railcrash: error: {test}: 10VEHC000000ACZ: station unknown"), errors[0]
+    assert not out.exists()
