@@ -44,6 +44,7 @@ import json
 import shutil
 import statistics
 import sys
+import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -234,7 +235,6 @@ def acquisition(src, dst, parts=ACQUISITION_PARTS):
 def instrumentation(src, dst, parts=INSTRUMENTATION_PARTS):
     """The copy of src at dst as another laboratory instruments and records it (module docstring), with `parts` of
     it; the test description's stated conditions without its mounting written beside it ("description")."""
-    import tomllib
     data = read_test(src)
     t0 = impact_time(pick_channel(data.channels, detection_base(data.channels, data.source))).t0
     chn, listed = _copy(src, dst)
@@ -265,7 +265,7 @@ def instrumentation(src, dst, parts=INSTRUMENTATION_PARTS):
     description = src.parent / f"{src.name}.toml"
     doc = tomllib.loads(description.read_text(encoding="utf-8"))
     if "description" in parts:
-        stated = [f"{k} = {doc[k]!r}".replace("'", '"') for k in STATED_KEYS if k in doc]
+        stated = [f"{k} = {json.dumps(doc[k])}" for k in STATED_KEYS if k in doc]
         write_text(dst.parent / f"{dst.name}.toml", "\n".join(stated) + "\n")
     else:
         shutil.copyfile(description, dst.parent / f"{dst.name}.toml")
