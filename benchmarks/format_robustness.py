@@ -111,6 +111,12 @@ def _channels(folder):
     return chn, out
 
 
+def _time_zero(src):
+    """(TestData, time zero) of ISO-MME folder src: car 1's longitudinal acceleration's, as the diagnosis finds it."""
+    data = read_test(src)
+    return data, impact_time(pick_channel(data.channels, detection_base(data.channels, data.source))).t0
+
+
 def _copy(src, dst):
     """ISO-MME folder src copied to dst, its files renamed to dst's name; (channel list file, [(number, code)])."""
     shutil.copytree(src, dst)
@@ -152,9 +158,7 @@ def lab_format(src, dst):
 
 def from_contact(src, dst):
     """The copy of src at dst with every record starting at time zero (car 1's longitudinal acceleration)."""
-    data = read_test(src)
-    c1 = pick_channel(data.channels, detection_base(data.channels, data.source))
-    t0 = impact_time(c1).t0
+    _, t0 = _time_zero(src)
     chn, listed = _copy(src, dst)
     chn.write_text(chn.read_text().replace(src.name, dst.name))
     for number, _ in listed:
@@ -184,8 +188,7 @@ def film_origin(src, dst):
 
 def sensor_defects(src, dst):
     """The copy of src at dst with a saturated and a lost channel (module docstring)."""
-    data = read_test(src)
-    t0 = impact_time(pick_channel(data.channels, detection_base(data.channels, data.source))).t0
+    data, t0 = _time_zero(src)
     chn, listed = _copy(src, dst)
     chn.write_text(chn.read_text().replace(src.name, dst.name))
     files = {code: dst / "Channel" / f"{dst.name}.{number}" for number, code in listed}
@@ -235,8 +238,7 @@ def acquisition(src, dst, parts=ACQUISITION_PARTS):
 def instrumentation(src, dst, parts=INSTRUMENTATION_PARTS):
     """The copy of src at dst as another laboratory instruments and records it (module docstring), with `parts` of
     it; the test description's stated conditions without its mounting written beside it ("description")."""
-    data = read_test(src)
-    t0 = impact_time(pick_channel(data.channels, detection_base(data.channels, data.source))).t0
+    _, t0 = _time_zero(src)
     chn, listed = _copy(src, dst)
     text = chn.read_text().replace(src.name, dst.name)
     keep = [(n, c) for n, c in listed if "accelerometers" not in parts or c[12:14] != "DS"]
@@ -255,11 +257,12 @@ def instrumentation(src, dst, parts=INSTRUMENTATION_PARTS):
         lines = [ln for ln in text.splitlines() if not ln.startswith("Name of channel")]
         lines = [f"Number of channels          :{len(keep)}" if ln.startswith("Number of channels") else ln
                  for ln in lines]
-        for k, (number, code) in enumerate(keep, 1):
+        names = {ln.split(":", 1)[0].split()[-1]: ln.split(":", 1)[1] for ln in text.splitlines()
+                 if ln.startswith("Name of channel")}
+        for k, (number, _) in enumerate(keep, 1):
             f = dst / "Channel" / f"{dst.name}.{number}"
             f.rename(f.with_name(f"{dst.name}.{k:03d}"))
-            name = next(ln for ln in text.splitlines() if ln.startswith(f"Name of channel {number}"))
-            lines.append(f"Name of channel {k:03d}         :{name.split(':', 1)[1]}")
+            lines.append(f"Name of channel {k:03d}         :{names[number]}")
         text = "\n".join(lines)
     chn.write_text(text if text.endswith("\n") else text + "\n")
     description = src.parent / f"{src.name}.toml"
